@@ -1,0 +1,1 @@
+//! The `coordinator` crate (see DESIGN in README.md for what it owns).

@@ -1,0 +1,1 @@
+//! The `fluid` crate (see DESIGN in README.md for what it owns).
