@@ -1,9 +1,12 @@
 //! Everything the fluid, solid and coordinator crates must agree on and that holds no solver
-//! physics: the swimmer spec (TOML, serde, validation, `--set` overrides), units and
-//! non-dimensional groups, and (later) the wire protocol and the slave trait.
+//! physics: the swimmer spec (TOML, serde, validation, `--set` overrides), Sader's formula for
+//! the frequency ratio, the wire protocol and the slave trait.
 //!
 //! See `docs/SPEC.md` for every spec key and `docs/method.md` for the equations.
 
+pub mod protocol;
+pub mod sader;
+pub mod slave;
 pub mod spec;
 
 pub use spec::{Spec, SpecError};

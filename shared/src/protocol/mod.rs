@@ -1,0 +1,1 @@
+//! The wire protocol between the coordinator and its slaves (see docs/PROTOCOL.md).
