@@ -1,0 +1,3 @@
+//! Field and surface output a researcher can open in ParaView.
+
+pub mod vtk;
