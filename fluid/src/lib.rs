@@ -1,1 +1,21 @@
-//! The `fluid` crate (see DESIGN in README.md for what it owns).
+//! The lattice Boltzmann fluid solver of flexswim (docs/method-fluid.md).
+//!
+//! D3Q19 regularized two-relaxation collision (seed eqs. 6–9) with in-place AA streaming,
+//! float32 or float64 storage, periodic boxes, body forces, moving triangulated thin surfaces
+//! with interpolated bounce-back and momentum-exchange forces spread to the surface nodes.
+
+pub mod bandwidth;
+pub mod bench;
+pub mod boundary;
+pub mod collision;
+pub mod error;
+pub mod field;
+pub mod halo;
+pub mod kernel;
+pub mod lattice;
+pub mod level;
+pub mod output;
+pub mod real;
+pub mod safety;
+pub mod solver;
+pub mod surface;

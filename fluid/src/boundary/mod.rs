@@ -1,0 +1,92 @@
+//! The moving thin-surface boundary: linear interpolated bounce-back with the moving-wall term
+//! (Bouzidi, Firdaouss & Lallemand 2001) on every crossing link, the momentum exchanged there
+//! with the Galilean correction of Wen et al. (2014), spread to the triangle's three nodes by the
+//! crossing point's barycentric weights (seed §2.1.4; docs/method-fluid.md), and the refill of
+//! nodes the surface sweeps over between two steps.
+
+mod refill;
+
+pub use refill::refill_swept_nodes;
+
+use crate::lattice::{opposite, C, W};
+use crate::level::Level;
+use crate::real::Real;
+use crate::surface::{is_crossing, linear, wrap, Crossing};
+
+/// Reusable buffer of (flat index, new value) pairs, so a step allocates nothing once warm.
+#[derive(Debug, Default, Clone)]
+pub struct BounceScratch {
+    writes: Vec<(usize, f64)>,
+}
+
+/// Applies bounce-back on every link of `crossings` after a stream-collide step and adds the
+/// force the fluid exerts on the surface to `forces` (one vector per surface node).
+///
+/// For a link leaving fluid node x in direction i with wall fraction q and wall velocity u_w,
+/// with deviations g (the rest parts cancel because the coefficients sum to one):
+/// - q < ½: g_ī(x) = 2q g_i*(x) + (1 − 2q) g_i*(x − c_i) − 6 a_i c_i·u_w, if the link from
+///   x − c_i is not itself cut; otherwise simple bounce-back g_i*(x) − 6 a_i c_i·u_w;
+/// - q ≥ ½: g_ī(x) = g_i*(x)/(2q) + (2q − 1)/(2q) g_ī*(x) − 3 a_i c_i·u_w / q.
+///
+/// Force on the wall (Wen et al.): F = c_i (f_i* + f_ī) − u_w (f_i* − f_ī).
+pub fn bounce_back<T: Real>(
+    level: &mut Level<T>,
+    crossings: &[Crossing],
+    triangles: &[[u32; 3]],
+    velocities: &[[f64; 3]],
+    forces: &mut [[f64; 3]],
+    scratch: &mut BounceScratch,
+) {
+    let dims = level.dims();
+    scratch.writes.clear();
+    for cr in crossings {
+        let i = cr.dir as usize;
+        let o = opposite(i);
+        let c = C[i];
+        let cf = [f64::from(c[0]), f64::from(c[1]), f64::from(c[2])];
+        let tri = triangles[cr.triangle as usize];
+        let mut uw = [0.0; 3];
+        for k in 0..3 {
+            let v = velocities[tri[k] as usize];
+            for a in 0..3 {
+                uw[a] += cr.bary[k] * v[a];
+            }
+        }
+        let cu = cf[0] * uw[0] + cf[1] * uw[1] + cf[2] * uw[2];
+        let x = cr.node;
+        let gi = level.value(level.post_index(i, x));
+        let q = cr.q;
+        let new = if q < 0.5 {
+            let back = wrap(
+                dims,
+                [
+                    x[0] - i64::from(c[0]),
+                    x[1] - i64::from(c[1]),
+                    x[2] - i64::from(c[2]),
+                ],
+            );
+            if is_crossing(crossings, linear(dims, back), cr.dir) {
+                gi - 6.0 * W[i] * cu
+            } else {
+                let gb = level.value(level.post_index(i, back));
+                2.0 * q * gi + (1.0 - 2.0 * q) * gb - 6.0 * W[i] * cu
+            }
+        } else {
+            let go = level.value(level.post_index(o, x));
+            gi / (2.0 * q) + (2.0 * q - 1.0) / (2.0 * q) * go - 3.0 * W[i] * cu / q
+        };
+        scratch.writes.push((level.incoming_index(o, x), new));
+        let sum = gi + new + 2.0 * W[i];
+        let diff = gi - new;
+        for k in 0..3 {
+            let f = &mut forces[tri[k] as usize];
+            for a in 0..3 {
+                f[a] += cr.bary[k] * (cf[a] * sum - uw[a] * diff);
+            }
+        }
+    }
+    // All reads above see the streamed state; write only now.
+    for &(idx, v) in &scratch.writes {
+        level.set_value(idx, v);
+    }
+}

@@ -1,0 +1,154 @@
+//! Refill of fluid nodes that change side of the surface between two steps. A node the moving
+//! plate sweeps over still holds populations of the fluid on the side it left; they are
+//! replaced by the equilibrium at the local wall velocity and the mean density of its neighbours
+//! on the new side (links not cut by the surface). The fluid's momentum change at such a node,
+//! m_old − m_new, is handed to the surface (NOTES.md: covered and uncovered momentum belongs to
+//! the body), spread by the barycentric weights of the node's projection.
+//!
+//! A node is swept when its signed distance to a triangle's plane changes sign between the old
+//! and new positions while its projection lies inside the new (or old) triangle. This assumes
+//! the surface moves less than one lattice spacing per step, which the Mach limit guarantees.
+
+use crate::collision::equilibrium;
+use crate::lattice::{C, Q};
+use crate::level::Level;
+use crate::real::Real;
+use crate::surface::{clamp_bary, is_crossing, linear, wrap, Crossing};
+
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// Signed distance of `p` to the plane of (a, b, c) and the barycentric (u, v) of its projection.
+fn plane_and_bary(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> (f64, f64, f64) {
+    let e1 = sub(b, a);
+    let e2 = sub(c, a);
+    let n = cross(e1, e2);
+    let nn = dot(n, n).sqrt().max(1e-300);
+    let s = sub(p, a);
+    let dist = dot(s, n) / nn;
+    // Barycentric of the projection by the standard Gram solve.
+    let (d11, d12, d22) = (dot(e1, e1), dot(e1, e2), dot(e2, e2));
+    let (s1, s2) = (dot(s, e1), dot(s, e2));
+    let det = d11 * d22 - d12 * d12;
+    let u = (d22 * s1 - d12 * s2) / det;
+    let v = (d11 * s2 - d12 * s1) / det;
+    (dist, u, v)
+}
+
+/// Finds nodes swept between `old` and `new` positions, refills them, adds the momentum change
+/// to `forces`, and returns how many nodes were refilled. `crossings` must already be those of
+/// the new positions.
+#[allow(clippy::too_many_arguments)]
+pub fn refill_swept_nodes<T: Real>(
+    level: &mut Level<T>,
+    triangles: &[[u32; 3]],
+    old: &[[f64; 3]],
+    new: &[[f64; 3]],
+    velocities: &[[f64; 3]],
+    crossings: &[Crossing],
+    forces: &mut [[f64; 3]],
+    swept: &mut Vec<(usize, [i64; 3], u32, [f64; 3])>,
+) -> usize {
+    let dims = level.dims();
+    swept.clear();
+    for (t, tri) in triangles.iter().enumerate() {
+        let [a0, b0, c0] = tri.map(|k| old[k as usize]);
+        let [a1, b1, c1] = tri.map(|k| new[k as usize]);
+        if a0 == a1 && b0 == b1 && c0 == c1 {
+            continue;
+        }
+        let mut lo = [0i64; 3];
+        let mut hi = [0i64; 3];
+        for k in 0..3 {
+            let m = [a0[k], b0[k], c0[k], a1[k], b1[k], c1[k]];
+            lo[k] = m.iter().cloned().fold(f64::INFINITY, f64::min).floor() as i64;
+            hi[k] = m.iter().cloned().fold(f64::NEG_INFINITY, f64::max).ceil() as i64;
+        }
+        for z in lo[2]..=hi[2] {
+            for y in lo[1]..=hi[1] {
+                for x in lo[0]..=hi[0] {
+                    let p = [x as f64, y as f64, z as f64];
+                    let (d0, u0, v0) = plane_and_bary(p, a0, b0, c0);
+                    let (d1, u1, v1) = plane_and_bary(p, a1, b1, c1);
+                    if (d0 >= 0.0) == (d1 >= 0.0) {
+                        continue;
+                    }
+                    let inside = |u: f64, v: f64| u >= -1e-9 && v >= -1e-9 && u + v <= 1.0 + 1e-9;
+                    if !(inside(u1, v1) || inside(u0, v0)) {
+                        continue;
+                    }
+                    let node = wrap(dims, [x, y, z]);
+                    swept.push((linear(dims, node), node, t as u32, clamp_bary(u1, v1)));
+                }
+            }
+        }
+    }
+    swept.sort_by_key(|s| s.0);
+    swept.dedup_by_key(|s| s.0);
+    for k in 0..swept.len() {
+        let (key, node, t, bary) = swept[k];
+        let tri = triangles[t as usize];
+        let mut uw = [0.0; 3];
+        for m in 0..3 {
+            for a in 0..3 {
+                uw[a] += bary[m] * velocities[tri[m] as usize][a];
+            }
+        }
+        // Mean density of the neighbours reachable without crossing the surface.
+        let (mut sum, mut count) = (0.0, 0);
+        for (i, c) in C.iter().enumerate().skip(1) {
+            if is_crossing(crossings, key, i as u8) {
+                continue;
+            }
+            let nb = wrap(
+                dims,
+                [
+                    node[0] + i64::from(c[0]),
+                    node[1] + i64::from(c[1]),
+                    node[2] + i64::from(c[2]),
+                ],
+            );
+            if swept
+                .binary_search_by_key(&linear(dims, nb), |s| s.0)
+                .is_ok()
+            {
+                continue;
+            }
+            sum += level.node_moments(nb).0;
+            count += 1;
+        }
+        let rho = if count > 0 {
+            sum / f64::from(count)
+        } else {
+            1.0
+        };
+        let g_old = level.node_populations(node);
+        let g_new = equilibrium(rho - 1.0, uw);
+        let mut dm = [0.0; 3];
+        for i in 0..Q {
+            for a in 0..3 {
+                dm[a] += f64::from(C[i][a]) * (g_old[i] - g_new[i]);
+            }
+            let idx = level.incoming_index(i, node);
+            level.set_value(idx, g_new[i]);
+        }
+        for m in 0..3 {
+            let f = &mut forces[tri[m] as usize];
+            for a in 0..3 {
+                f[a] += bary[m] * dm[a];
+            }
+        }
+    }
+    swept.len()
+}

@@ -1,0 +1,143 @@
+//! Population storage of one grid block: structure of arrays, one array per direction, each
+//! with a one-node halo on every face, and one indexing function for all of it.
+//!
+//! Array `q` holds the population of direction `q` for every padded node, x fastest. The arrays
+//! are laid end to end in one allocation whose stride is padded so consecutive arrays start 3
+//! cache lines apart modulo 4 KiB: nineteen arrays whose length is a multiple of 4 KiB would map
+//! to the same cache sets and evict each other (NOTES.md, "Cache aliasing").
+//! Values are deviations from rest, g_i = f_i − a_i ρ0 with ρ0 = 1, so zero is fluid at rest.
+
+use crate::lattice::Q;
+use crate::real::Real;
+
+/// The populations of one block with a one-node halo.
+#[derive(Debug, Clone)]
+pub struct Populations<T> {
+    /// Interior node counts (x, y, z).
+    dims: [usize; 3],
+    /// Padded node counts, `dims + 2`.
+    padded: [usize; 3],
+    /// Elements between array `q` and array `q + 1`.
+    stride: usize,
+    data: Vec<T>,
+}
+
+impl<T: Real> Populations<T> {
+    /// A block of `dims` interior nodes, all at rest.
+    pub fn new(dims: [usize; 3]) -> Self {
+        let padded = [dims[0] + 2, dims[1] + 2, dims[2] + 2];
+        let stride = Self::stride_for(padded[0] * padded[1] * padded[2]);
+        Populations {
+            dims,
+            padded,
+            stride,
+            data: vec![T::default(); Q * stride],
+        }
+    }
+
+    /// Array stride for `cells` padded nodes: rounded up to a cache line, then shifted so the
+    /// stride in bytes is 192 modulo 4096.
+    fn stride_for(cells: usize) -> usize {
+        let line = 64 / T::BYTES;
+        let mut stride = cells.div_ceil(line) * line;
+        let page = 4096 / T::BYTES;
+        let want = 192 / T::BYTES;
+        let rem = stride % page;
+        stride += (want + page - rem) % page;
+        stride
+    }
+
+    /// Bytes this storage needs for `dims` interior nodes (used before allocating).
+    pub fn bytes_for(dims: [usize; 3]) -> u128 {
+        let cells = (dims[0] as u128 + 2) * (dims[1] as u128 + 2) * (dims[2] as u128 + 2);
+        cells * Q as u128 * T::BYTES as u128
+    }
+
+    /// Interior node counts.
+    pub fn dims(&self) -> [usize; 3] {
+        self.dims
+    }
+
+    /// Padded node counts.
+    pub fn padded(&self) -> [usize; 3] {
+        self.padded
+    }
+
+    /// Elements between consecutive direction arrays.
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// The one indexing function: padded node (x, y, z), each in `0..dims+2`, to its offset
+    /// inside a direction array. Interior node (i, j, k) is padded node (i+1, j+1, k+1).
+    #[inline(always)]
+    pub fn cell(&self, x: usize, y: usize, z: usize) -> usize {
+        x + self.padded[0] * (y + self.padded[1] * z)
+    }
+
+    /// Offset of padded node `cell` in direction array `q`.
+    #[inline(always)]
+    pub fn index(&self, q: usize, cell: usize) -> usize {
+        q * self.stride + cell
+    }
+
+    /// Padded cell of interior node `n` (coordinates wrapped periodically).
+    #[inline]
+    pub fn interior_cell(&self, n: [i64; 3]) -> usize {
+        let w = self.wrap(n);
+        self.cell(w[0] + 1, w[1] + 1, w[2] + 1)
+    }
+
+    /// Interior coordinates wrapped into `0..dims` (periodic box).
+    #[inline]
+    pub fn wrap(&self, n: [i64; 3]) -> [usize; 3] {
+        let mut out = [0usize; 3];
+        for a in 0..3 {
+            out[a] = n[a].rem_euclid(self.dims[a] as i64) as usize;
+        }
+        out
+    }
+
+    /// Cell-offset of a unit step along `c`.
+    #[inline]
+    pub fn offset(&self, c: [i32; 3]) -> isize {
+        c[0] as isize
+            + self.padded[0] as isize * (c[1] as isize + self.padded[1] as isize * c[2] as isize)
+    }
+
+    /// Value at flat index `i` (from [`Populations::index`]).
+    #[inline(always)]
+    pub fn get(&self, i: usize) -> T {
+        self.data[i]
+    }
+
+    /// Sets the value at flat index `i`.
+    #[inline(always)]
+    pub fn set(&mut self, i: usize, v: T) {
+        self.data[i] = v;
+    }
+
+    /// All stored values (including halo and padding).
+    pub fn raw(&self) -> &[T] {
+        &self.data
+    }
+
+    /// All stored values, mutable.
+    pub fn raw_mut(&mut self) -> &mut [T] {
+        &mut self.data
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arrays_do_not_alias_modulo_4k() {
+        let p = Populations::<f32>::new([128, 128, 128]);
+        assert_eq!((p.stride() * 4) % 4096, 192);
+        let p = Populations::<f64>::new([64, 64, 64]);
+        assert_eq!((p.stride() * 8) % 4096, 192);
+        assert!(p.stride() >= 66 * 66 * 66);
+    }
+}

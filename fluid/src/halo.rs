@@ -1,0 +1,100 @@
+//! The one interface through which a block's halo is filled before in-place streaming reads
+//! it and folded back after streaming writes into it. Today the only implementation is the
+//! periodic box on one block ([`Periodic`]); an MPI or multi-block version implements the same
+//! trait by exchanging faces instead of wrapping them, and the kernels do not change.
+
+use crate::field::Populations;
+use crate::lattice::{C, Q};
+use crate::real::Real;
+
+/// Fills and folds a block's halo.
+pub trait HaloExchange<T: Real> {
+    /// Copies into every halo node the populations of the node it stands for, so a kernel that
+    /// reads neighbours (the odd AA step) finds them there.
+    fn fill(&self, pop: &mut Populations<T>);
+    /// Moves every population a kernel wrote into a halo node (the odd AA step writes to
+    /// neighbours) to the node it stands for.
+    fn fold(&self, pop: &mut Populations<T>);
+}
+
+/// Fully periodic single block: halo node ≡ interior node at the wrapped position.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Periodic;
+
+/// Calls `f(x, y, z)` for every halo node, in padded coordinates.
+fn for_each_halo_node(padded: [usize; 3], mut f: impl FnMut(usize, usize, usize)) {
+    let [px, py, pz] = padded;
+    for z in 0..pz {
+        for y in 0..py {
+            let face = z == 0 || z == pz - 1 || y == 0 || y == py - 1;
+            if face {
+                for x in 0..px {
+                    f(x, y, z);
+                }
+            } else {
+                f(0, y, z);
+                f(px - 1, y, z);
+            }
+        }
+    }
+}
+
+/// Padded coordinate of the interior node a halo coordinate stands for.
+#[inline]
+fn wrap1(v: usize, n: usize) -> usize {
+    if v == 0 {
+        n
+    } else if v == n + 1 {
+        1
+    } else {
+        v
+    }
+}
+
+impl<T: Real> HaloExchange<T> for Periodic {
+    fn fill(&self, pop: &mut Populations<T>) {
+        let [nx, ny, nz] = pop.dims();
+        let padded = pop.padded();
+        let stride = pop.stride();
+        let (mut pairs, p) = (Vec::new(), &*pop);
+        for_each_halo_node(padded, |x, y, z| {
+            let h = p.cell(x, y, z);
+            let s = p.cell(wrap1(x, nx), wrap1(y, ny), wrap1(z, nz));
+            pairs.push((h, s));
+        });
+        let data = pop.raw_mut();
+        for q in 0..Q {
+            let o = q * stride;
+            for &(h, s) in &pairs {
+                data[o + h] = data[o + s];
+            }
+        }
+    }
+
+    fn fold(&self, pop: &mut Populations<T>) {
+        let [nx, ny, nz] = pop.dims();
+        let padded = pop.padded();
+        let inside = |v: i64, n: usize| v >= 1 && v <= n as i64;
+        let mut moves = Vec::new();
+        let p = &*pop;
+        for_each_halo_node(padded, |x, y, z| {
+            let h = p.cell(x, y, z);
+            let s = p.cell(wrap1(x, nx), wrap1(y, ny), wrap1(z, nz));
+            for (q, c) in C.iter().enumerate().skip(1) {
+                // Only direction q streamed into this halo node from the interior node h − c_q.
+                let from = [
+                    x as i64 - c[0] as i64,
+                    y as i64 - c[1] as i64,
+                    z as i64 - c[2] as i64,
+                ];
+                if inside(from[0], nx) && inside(from[1], ny) && inside(from[2], nz) {
+                    moves.push((p.index(q, h), p.index(q, s)));
+                }
+            }
+        });
+        let data = pop.raw_mut();
+        for (h, s) in moves {
+            data[s] = data[h];
+        }
+    }
+}

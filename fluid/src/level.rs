@@ -1,0 +1,201 @@
+//! One grid level as one block: its populations, relaxation, step count and halo exchange,
+//! and the accessors that know where the AA pattern keeps each population at each parity.
+
+use crate::collision::{collide, equilibrium, Relaxation};
+use crate::field::Populations;
+use crate::halo::{HaloExchange, Periodic};
+use crate::kernel::aa;
+use crate::lattice::{opposite, C, Q};
+use crate::real::Real;
+
+/// A fully periodic single-block grid level.
+#[derive(Debug, Clone)]
+pub struct Level<T: Real> {
+    pop: Populations<T>,
+    relax: Relaxation<T>,
+    nu: f64,
+    force: [f64; 3],
+    steps: u64,
+}
+
+impl<T: Real> Level<T> {
+    /// A level of `dims` nodes at rest, kinematic viscosity `nu`, body force `force`.
+    pub fn new(dims: [usize; 3], nu: f64, force: [f64; 3]) -> Self {
+        Level {
+            pop: Populations::new(dims),
+            relax: Relaxation::new(nu, force),
+            nu,
+            force,
+            steps: 0,
+        }
+    }
+
+    /// Node counts.
+    pub fn dims(&self) -> [usize; 3] {
+        self.pop.dims()
+    }
+
+    /// Kinematic viscosity.
+    pub fn viscosity(&self) -> f64 {
+        self.nu
+    }
+
+    /// Body-force density.
+    pub fn force(&self) -> [f64; 3] {
+        self.force
+    }
+
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// Raw storage (for checkpoints and output).
+    pub fn populations(&self) -> &Populations<T> {
+        &self.pop
+    }
+
+    /// Sets every node to equilibrium at `init(node) = (δρ, u)`; resets the step count.
+    pub fn init_equilibrium(&mut self, init: impl Fn([usize; 3]) -> (f64, [f64; 3])) {
+        self.steps = 0;
+        let [nx, ny, nz] = self.dims();
+        for z in 0..nz {
+            for y in 0..ny {
+                for x in 0..nx {
+                    let (d, u) = init([x, y, z]);
+                    let g = equilibrium(d, u);
+                    let cell = self.pop.cell(x + 1, y + 1, z + 1);
+                    for (q, v) in g.iter().enumerate() {
+                        let i = self.pop.index(q, cell);
+                        self.pop.set(i, T::from_f64(*v));
+                    }
+                }
+            }
+        }
+    }
+
+    /// One stream-collide step on every node (eqs. 11–12), halo handled around odd steps.
+    pub fn stream_collide(&mut self) {
+        let odd = self.steps % 2 == 1;
+        if odd {
+            Periodic.fill(&mut self.pop);
+        }
+        aa::stream_collide(&mut self.pop, &self.relax, odd);
+        if odd {
+            Periodic.fold(&mut self.pop);
+        }
+        self.steps += 1;
+    }
+
+    /// Flat index of f_i(x, t) for the current time t (the population about to be collided at
+    /// node x, after streaming), node coordinates wrapped periodically.
+    #[inline]
+    pub fn incoming_index(&self, i: usize, x: [i64; 3]) -> usize {
+        if self.steps.is_multiple_of(2) {
+            self.pop.index(i, self.pop.interior_cell(x))
+        } else {
+            let c = C[i];
+            let from = [
+                x[0] - i64::from(c[0]),
+                x[1] - i64::from(c[1]),
+                x[2] - i64::from(c[2]),
+            ];
+            self.pop.index(opposite(i), self.pop.interior_cell(from))
+        }
+    }
+
+    /// Flat index of the post-collision f_i*(x) of the last step (valid once a step was taken):
+    /// equal to `incoming_index(i, x + c_i)`.
+    #[inline]
+    pub fn post_index(&self, i: usize, x: [i64; 3]) -> usize {
+        let c = C[i];
+        self.incoming_index(
+            i,
+            [
+                x[0] + i64::from(c[0]),
+                x[1] + i64::from(c[1]),
+                x[2] + i64::from(c[2]),
+            ],
+        )
+    }
+
+    /// Value at a flat index.
+    #[inline]
+    pub fn value(&self, i: usize) -> f64 {
+        self.pop.get(i).to_f64()
+    }
+
+    /// Overwrites the value at a flat index.
+    #[inline]
+    pub fn set_value(&mut self, i: usize, v: f64) {
+        self.pop.set(i, T::from_f64(v));
+    }
+
+    /// Pre-collision deviations g_i(x, t) of one node.
+    pub fn node_populations(&self, x: [i64; 3]) -> [f64; Q] {
+        let mut g = [0.0; Q];
+        for (i, v) in g.iter_mut().enumerate() {
+            *v = self.value(self.incoming_index(i, x));
+        }
+        g
+    }
+
+    /// (ρ, u) of one node, u = (j + F/2)/ρ.
+    pub fn node_moments(&self, x: [i64; 3]) -> (f64, [f64; 3]) {
+        let g = self.node_populations(x);
+        let (d, u) = crate::collision::moments(&g, self.force);
+        (1.0 + d, u)
+    }
+
+    /// Density and velocity of every node, x fastest.
+    pub fn macroscopic(&self) -> (Vec<f64>, Vec<[f64; 3]>) {
+        let [nx, ny, nz] = self.dims();
+        let n = nx * ny * nz;
+        let mut rho = Vec::with_capacity(n);
+        let mut vel = Vec::with_capacity(n);
+        for z in 0..nz {
+            for y in 0..ny {
+                for x in 0..nx {
+                    let (r, u) = self.node_moments([x as i64, y as i64, z as i64]);
+                    rho.push(r);
+                    vel.push(u);
+                }
+            }
+        }
+        (rho, vel)
+    }
+
+    /// Total mass Σ ρ, summed in f64 in a fixed order.
+    pub fn total_mass(&self) -> f64 {
+        let [nx, ny, nz] = self.dims();
+        let mut m = 0.0;
+        for z in 0..nz {
+            for y in 0..ny {
+                for x in 0..nx {
+                    let g = self.node_populations([x as i64, y as i64, z as i64]);
+                    m += 1.0 + g.iter().sum::<f64>();
+                }
+            }
+        }
+        m
+    }
+
+    /// The collision the fast kernel applies, exposed for one node (used by refill code and
+    /// tests).
+    pub fn collide_one(&self, g: &[T; Q]) -> [T; Q] {
+        collide(g, &self.relax)
+    }
+
+    /// Replaces the storage (restoring a checkpoint); `values` in the order of
+    /// [`Populations::raw`].
+    pub fn restore(&mut self, values: &[f64], steps: u64) -> bool {
+        if values.len() != self.pop.raw().len() {
+            return false;
+        }
+        for (d, s) in self.pop.raw_mut().iter_mut().zip(values) {
+            *d = T::from_f64(*s);
+        }
+        self.steps = steps;
+        true
+    }
+}

@@ -1,0 +1,227 @@
+//! The surface-coupled solver one fluid step at a time: the API the coordinator drives and the
+//! standalone mode uses. See the crate doc for the step.
+
+use crate::boundary::{bounce_back, refill_swept_nodes, BounceScratch};
+use crate::error::FluidError;
+use crate::level::Level;
+use crate::real::Real;
+use crate::safety;
+use crate::surface::{find_crossings, Crossing};
+use serde::{Deserialize, Serialize};
+
+/// A periodic fluid level with a moving triangulated surface in it.
+#[derive(Debug, Clone)]
+pub struct SurfaceSolver<T: Real> {
+    level: Level<T>,
+    triangles: Vec<[u32; 3]>,
+    nodes: usize,
+    /// Position of lattice node (0, 0, 0) in the caller's frame.
+    origin: [f64; 3],
+    /// Steps between NaN/Mach scans (0: never).
+    check_every: u64,
+    crossings: Vec<Crossing>,
+    local: Vec<[f64; 3]>,
+    previous: Option<Vec<[f64; 3]>>,
+    forces: Vec<[f64; 3]>,
+    scratch: BounceScratch,
+    swept: Vec<(usize, [i64; 3], u32, [f64; 3])>,
+    last_refilled: usize,
+}
+
+/// Everything needed to resume a run bit for bit (checkpoints).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SolverState {
+    /// Steps taken.
+    pub steps: u64,
+    /// Raw population storage, widened to f64 (exact for f32).
+    pub populations: Vec<f64>,
+    /// Surface positions of the last step, if any.
+    pub previous: Option<Vec<[f64; 3]>>,
+}
+
+impl<T: Real> SurfaceSolver<T> {
+    /// A solver on a `dims` box (memory checked first), viscosity `nu`, body force `force`,
+    /// initial uniform velocity `free_stream`, with a surface of `triangles` over `nodes` nodes.
+    pub fn new(
+        dims: [usize; 3],
+        nu: f64,
+        force: [f64; 3],
+        free_stream: [f64; 3],
+        origin: [f64; 3],
+        triangles: Vec<[u32; 3]>,
+        nodes: usize,
+    ) -> Result<Self, FluidError> {
+        if dims.contains(&0) {
+            return Err(FluidError::input(
+                "fluid grid",
+                format!("node counts must be >= 1, got {dims:?}"),
+            ));
+        }
+        if nu <= 0.0 || !nu.is_finite() {
+            return Err(FluidError::input(
+                "viscosity",
+                format!("must be > 0 (τ_LB > 0.5), got {nu}"),
+            ));
+        }
+        for (t, tri) in triangles.iter().enumerate() {
+            if let Some(&k) = tri.iter().find(|&&k| k as usize >= nodes) {
+                return Err(FluidError::input(
+                    "triangles",
+                    format!("triangle {t} refers to node {k}, but there are {nodes} nodes"),
+                ));
+            }
+        }
+        safety::check_memory::<T>("fluid level", dims, None)?;
+        let mut level = Level::new(dims, nu, force);
+        level.init_equilibrium(|_| (0.0, free_stream));
+        Ok(SurfaceSolver {
+            level,
+            triangles,
+            nodes,
+            origin,
+            check_every: 50,
+            crossings: Vec::new(),
+            local: vec![[0.0; 3]; nodes],
+            previous: None,
+            forces: vec![[0.0; 3]; nodes],
+            scratch: BounceScratch::default(),
+            swept: Vec::new(),
+            last_refilled: 0,
+        })
+    }
+
+    /// Sets how often (in steps) the flow is scanned for NaN and Mach > 0.3; 0 disables.
+    pub fn set_check_interval(&mut self, every: u64) {
+        self.check_every = every;
+    }
+
+    /// The fluid level.
+    pub fn level(&self) -> &Level<T> {
+        &self.level
+    }
+
+    /// The fluid level, mutable (initial conditions in tests).
+    pub fn level_mut(&mut self) -> &mut Level<T> {
+        &mut self.level
+    }
+
+    /// Links cut by the surface in the last step.
+    pub fn crossings(&self) -> &[Crossing] {
+        &self.crossings
+    }
+
+    /// Nodes refilled in the last step because the surface swept over them.
+    pub fn last_refilled(&self) -> usize {
+        self.last_refilled
+    }
+
+    /// One fluid step with the surface at `positions` moving at `velocities` (caller's frame,
+    /// fine lattice units): refill swept nodes → find cut links → stream-collide → bounce-back
+    /// and momentum exchange. Returns the force of the fluid on each surface node.
+    pub fn step(
+        &mut self,
+        positions: &[[f64; 3]],
+        velocities: &[[f64; 3]],
+    ) -> Result<&[[f64; 3]], FluidError> {
+        if positions.len() != self.nodes || velocities.len() != self.nodes {
+            return Err(FluidError::input(
+                "surface state",
+                format!(
+                    "expected {} positions and velocities, got {} and {}",
+                    self.nodes,
+                    positions.len(),
+                    velocities.len()
+                ),
+            ));
+        }
+        for (k, p) in positions.iter().enumerate() {
+            if p.iter().chain(&velocities[k]).any(|v| !v.is_finite()) {
+                return Err(FluidError::input(
+                    "surface state",
+                    format!("node {k} has a non-finite position or velocity"),
+                ));
+            }
+            self.local[k] = [
+                p[0] - self.origin[0],
+                p[1] - self.origin[1],
+                p[2] - self.origin[2],
+            ];
+        }
+        for f in self.forces.iter_mut() {
+            *f = [0.0; 3];
+        }
+        // 1. Links cut by the surface at its new position (kept when the surface did not move).
+        if self.previous.as_deref() != Some(&self.local[..]) {
+            find_crossings(
+                self.level.dims(),
+                &self.triangles,
+                &self.local,
+                &mut self.crossings,
+            );
+        }
+        // 2. Nodes that changed side since the last step get the new side's fluid.
+        self.last_refilled = match &self.previous {
+            Some(old) => refill_swept_nodes(
+                &mut self.level,
+                &self.triangles,
+                old,
+                &self.local,
+                velocities,
+                &self.crossings,
+                &mut self.forces,
+                &mut self.swept,
+            ),
+            None => 0,
+        };
+        // 3. Collide and stream every node (periodic halo inside).
+        self.level.stream_collide();
+        // 4. Bounce-back on cut links, momentum exchange to the surface nodes.
+        bounce_back(
+            &mut self.level,
+            &self.crossings,
+            &self.triangles,
+            velocities,
+            &mut self.forces,
+            &mut self.scratch,
+        );
+        match &mut self.previous {
+            Some(p) => p.copy_from_slice(&self.local),
+            None => self.previous = Some(self.local.clone()),
+        }
+        if self.check_every > 0 && self.level.steps().is_multiple_of(self.check_every) {
+            safety::check_flow(&self.level, "fine")?;
+        }
+        Ok(&self.forces)
+    }
+
+    /// A checkpoint of the solver's evolving state.
+    pub fn state(&self) -> SolverState {
+        SolverState {
+            steps: self.level.steps(),
+            populations: self
+                .level
+                .populations()
+                .raw()
+                .iter()
+                .map(|v| v.to_f64())
+                .collect(),
+            previous: self.previous.clone(),
+        }
+    }
+
+    /// Restores a checkpoint taken from a solver built the same way.
+    pub fn restore(&mut self, state: &SolverState) -> Result<(), FluidError> {
+        if !self.level.restore(&state.populations, state.steps) {
+            return Err(FluidError::input(
+                "checkpoint",
+                format!(
+                    "holds {} values, this grid needs {}",
+                    state.populations.len(),
+                    self.level.populations().raw().len()
+                ),
+            ));
+        }
+        self.previous = state.previous.clone();
+        Ok(())
+    }
+}

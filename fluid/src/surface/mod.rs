@@ -1,0 +1,329 @@
+//! Lattice links crossing a triangulated surface: for every fluid node x and direction i whose
+//! link x → x + c_i passes through a triangle, the wall fraction q (crossing at x + q c_i),
+//! the triangle and the barycentric weights of the crossing point (seed §2.1.4, METHOD.md §4).
+//!
+//! Both sides are searched, so a thin plate gets links from either side and a closed body gets
+//! links from outside and inside alike. Links through a triangle edge or vertex are found by
+//! every triangle sharing it (the test is inclusive with a 1e-9 tolerance, so none slip through
+//! the gap between two triangles) and then deduplicated: one crossing per link, the nearest
+//! (smallest q), ties to the lower triangle index. Node coordinates wrap periodically, so a
+//! surface may span the box.
+
+use crate::lattice::{C, Q};
+
+/// One link that crosses the surface.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Crossing {
+    /// Fluid node the link leaves (wrapped into the box).
+    pub node: [i64; 3],
+    /// Linear index of `node` (x fastest), the sort key with `dir`.
+    pub key: usize,
+    /// Direction i of the link.
+    pub dir: u8,
+    /// Wall fraction q ∈ [0, 1): the crossing is at node + q c_i.
+    pub q: f64,
+    /// Triangle crossed.
+    pub triangle: u32,
+    /// Barycentric weights of the crossing point on that triangle (sum 1, each ≥ 0).
+    pub bary: [f64; 3],
+}
+
+/// Tolerance of the inside-triangle test, in barycentric units.
+const EDGE_TOL: f64 = 1e-9;
+
+#[inline]
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+#[inline]
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+#[inline]
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+
+/// Möller–Trumbore: where the segment o → o + d meets triangle (a, b, c), as (t, u, v) with the
+/// point o + t d = (1−u−v) a + u b + v c; `None` if parallel or outside.
+pub fn segment_triangle(
+    o: [f64; 3],
+    d: [f64; 3],
+    a: [f64; 3],
+    b: [f64; 3],
+    c: [f64; 3],
+) -> Option<(f64, f64, f64)> {
+    let e1 = sub(b, a);
+    let e2 = sub(c, a);
+    let p = cross(d, e2);
+    let det = dot(e1, p);
+    if det.abs() < 1e-14 {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = sub(o, a);
+    let u = dot(s, p) * inv;
+    if !(-EDGE_TOL..=1.0 + EDGE_TOL).contains(&u) {
+        return None;
+    }
+    let qv = cross(s, e1);
+    let v = dot(d, qv) * inv;
+    if v < -EDGE_TOL || u + v > 1.0 + EDGE_TOL {
+        return None;
+    }
+    let t = dot(e2, qv) * inv;
+    Some((t, u, v))
+}
+
+/// Clamps barycentric weights found with tolerance onto the triangle.
+pub fn clamp_bary(u: f64, v: f64) -> [f64; 3] {
+    let b = [(1.0 - u - v).max(0.0), u.max(0.0), v.max(0.0)];
+    let s = b[0] + b[1] + b[2];
+    [b[0] / s, b[1] / s, b[2] / s]
+}
+
+/// Finds every crossing of `triangles` (vertices `positions`, lattice coordinates of a box of
+/// `dims` nodes) into `out` (cleared first; its capacity is reused), sorted by (node, dir).
+pub fn find_crossings(
+    dims: [usize; 3],
+    triangles: &[[u32; 3]],
+    positions: &[[f64; 3]],
+    out: &mut Vec<Crossing>,
+) {
+    out.clear();
+    for (t, tri) in triangles.iter().enumerate() {
+        let [a, b, c] = tri.map(|k| positions[k as usize]);
+        let mut lo = [0i64; 3];
+        let mut hi = [0i64; 3];
+        for k in 0..3 {
+            let mn = a[k].min(b[k]).min(c[k]);
+            let mx = a[k].max(b[k]).max(c[k]);
+            lo[k] = mn.floor() as i64 - 1;
+            hi[k] = mx.ceil() as i64 + 1;
+        }
+        for z in lo[2]..=hi[2] {
+            for y in lo[1]..=hi[1] {
+                for x in lo[0]..=hi[0] {
+                    let o = [x as f64, y as f64, z as f64];
+                    for (i, ci) in C.iter().enumerate().take(Q).skip(1) {
+                        let d = [f64::from(ci[0]), f64::from(ci[1]), f64::from(ci[2])];
+                        if let Some((q, u, v)) = segment_triangle(o, d, a, b, c) {
+                            if (0.0..1.0).contains(&q) {
+                                let node = wrap(dims, [x, y, z]);
+                                out.push(Crossing {
+                                    node,
+                                    key: linear(dims, node),
+                                    dir: i as u8,
+                                    q,
+                                    triangle: t as u32,
+                                    bary: clamp_bary(u, v),
+                                });
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    out.sort_by(|a, b| {
+        (a.key, a.dir)
+            .cmp(&(b.key, b.dir))
+            .then(a.q.total_cmp(&b.q))
+            .then(a.triangle.cmp(&b.triangle))
+    });
+    out.dedup_by(|later, first| later.key == first.key && later.dir == first.dir);
+}
+
+/// Node coordinates wrapped into a box of `dims`.
+#[inline]
+pub fn wrap(dims: [usize; 3], n: [i64; 3]) -> [i64; 3] {
+    [
+        n[0].rem_euclid(dims[0] as i64),
+        n[1].rem_euclid(dims[1] as i64),
+        n[2].rem_euclid(dims[2] as i64),
+    ]
+}
+
+/// Linear index (x fastest) of a wrapped node.
+#[inline]
+pub fn linear(dims: [usize; 3], n: [i64; 3]) -> usize {
+    n[0] as usize + dims[0] * (n[1] as usize + dims[1] * n[2] as usize)
+}
+
+/// Whether the link (node, dir) is in the sorted crossing list.
+pub fn is_crossing(list: &[Crossing], key: usize, dir: u8) -> bool {
+    list.binary_search_by(|c| (c.key, c.dir).cmp(&(key, dir)))
+        .is_ok()
+}
+
+/// Triangle meshes the tests and the standalone mode use.
+pub mod mesh {
+    /// A flat rectangle from `corner` spanned by `edge_a` and `edge_b`, split into `na × nb`
+    /// cells of two triangles each. Returns (vertices, triangles).
+    pub fn rectangle(
+        corner: [f64; 3],
+        edge_a: [f64; 3],
+        edge_b: [f64; 3],
+        na: usize,
+        nb: usize,
+    ) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+        let mut verts = Vec::with_capacity((na + 1) * (nb + 1));
+        for j in 0..=nb {
+            for i in 0..=na {
+                let (s, t) = (i as f64 / na as f64, j as f64 / nb as f64);
+                verts.push([
+                    corner[0] + s * edge_a[0] + t * edge_b[0],
+                    corner[1] + s * edge_a[1] + t * edge_b[1],
+                    corner[2] + s * edge_a[2] + t * edge_b[2],
+                ]);
+            }
+        }
+        let id = |i: usize, j: usize| (i + (na + 1) * j) as u32;
+        let mut tris = Vec::with_capacity(2 * na * nb);
+        for j in 0..nb {
+            for i in 0..na {
+                tris.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+                tris.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+            }
+        }
+        (verts, tris)
+    }
+
+    /// A closed sphere of radius `r` about `centre`: an icosahedron refined `levels` times,
+    /// vertices projected onto the sphere.
+    pub fn sphere(centre: [f64; 3], r: f64, levels: usize) -> (Vec<[f64; 3]>, Vec<[u32; 3]>) {
+        let p = (1.0 + 5f64.sqrt()) / 2.0;
+        let mut v: Vec<[f64; 3]> = vec![
+            [-1.0, p, 0.0],
+            [1.0, p, 0.0],
+            [-1.0, -p, 0.0],
+            [1.0, -p, 0.0],
+            [0.0, -1.0, p],
+            [0.0, 1.0, p],
+            [0.0, -1.0, -p],
+            [0.0, 1.0, -p],
+            [p, 0.0, -1.0],
+            [p, 0.0, 1.0],
+            [-p, 0.0, -1.0],
+            [-p, 0.0, 1.0],
+        ];
+        let mut t: Vec<[u32; 3]> = vec![
+            [0, 11, 5],
+            [0, 5, 1],
+            [0, 1, 7],
+            [0, 7, 10],
+            [0, 10, 11],
+            [1, 5, 9],
+            [5, 11, 4],
+            [11, 10, 2],
+            [10, 7, 6],
+            [7, 1, 8],
+            [3, 9, 4],
+            [3, 4, 2],
+            [3, 2, 6],
+            [3, 6, 8],
+            [3, 8, 9],
+            [4, 9, 5],
+            [2, 4, 11],
+            [6, 2, 10],
+            [8, 6, 7],
+            [9, 8, 1],
+        ];
+        let norm = |a: [f64; 3]| {
+            let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+            [a[0] / l, a[1] / l, a[2] / l]
+        };
+        for x in v.iter_mut() {
+            *x = norm(*x);
+        }
+        for _ in 0..levels {
+            let mut cache = std::collections::HashMap::new();
+            let mut mid = |a: u32, b: u32, v: &mut Vec<[f64; 3]>| -> u32 {
+                let key = (a.min(b), a.max(b));
+                *cache.entry(key).or_insert_with(|| {
+                    let (pa, pb) = (v[a as usize], v[b as usize]);
+                    v.push(norm([
+                        (pa[0] + pb[0]) / 2.0,
+                        (pa[1] + pb[1]) / 2.0,
+                        (pa[2] + pb[2]) / 2.0,
+                    ]));
+                    (v.len() - 1) as u32
+                })
+            };
+            let mut next = Vec::with_capacity(4 * t.len());
+            for &[a, b, c] in &t {
+                let ab = mid(a, b, &mut v);
+                let bc = mid(b, c, &mut v);
+                let ca = mid(c, a, &mut v);
+                next.extend_from_slice(&[[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+            }
+            t = next;
+        }
+        let verts = v
+            .iter()
+            .map(|x| {
+                [
+                    centre[0] + r * x[0],
+                    centre[1] + r * x[1],
+                    centre[2] + r * x[2],
+                ]
+            })
+            .collect();
+        (verts, t)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plate_links_from_both_sides_with_complementary_q() {
+        // A plate at z = 3.3 spanning a periodic 4 × 4 × 8 box.
+        let (v, t) = mesh::rectangle([0.0, 0.0, 3.3], [4.0, 0.0, 0.0], [0.0, 4.0, 0.0], 3, 3);
+        let mut out = Vec::new();
+        find_crossings([4, 4, 8], &t, &v, &mut out);
+        // Every node of the z = 3 plane links upward through 5 directions, z = 4 downward.
+        assert_eq!(out.len(), 2 * 16 * 5);
+        for c in &out {
+            let want = if c.node[2] == 3 { 0.3 } else { 0.7 };
+            assert!((c.q - want).abs() < 1e-12, "{c:?}");
+        }
+    }
+
+    #[test]
+    fn closed_sphere_is_watertight() {
+        // Every link from the centre outwards crosses exactly once.
+        let (v, t) = mesh::sphere([8.2, 8.1, 7.9], 3.7, 2);
+        let mut out = Vec::new();
+        find_crossings([16, 16, 16], &t, &v, &mut out);
+        let inside = |n: [i64; 3]| {
+            let d = [n[0] as f64 - 8.2, n[1] as f64 - 8.1, n[2] as f64 - 7.9];
+            dot(d, d).sqrt()
+        };
+        // Count links leaving a node inside and arriving outside the polyhedron's inscribed
+        // radius: each must be in the list.
+        let mut missing = 0;
+        for z in 0..16i64 {
+            for y in 0..16i64 {
+                for x in 0..16i64 {
+                    for (i, c) in C.iter().enumerate().skip(1) {
+                        let a = inside([x, y, z]);
+                        let b = inside([x + c[0] as i64, y + c[1] as i64, z + c[2] as i64]);
+                        if (a < 3.4 && b > 3.71) || (a > 3.71 && b < 3.4) {
+                            let key = linear([16; 3], [x, y, z]);
+                            if !is_crossing(&out, key, i as u8) {
+                                missing += 1;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        assert_eq!(missing, 0);
+    }
+}

@@ -1,0 +1,153 @@
+//! Flows between two triangulated plates spanning a periodic box off-lattice (wall fractions
+//! q = 0.3 / 0.7): body-force Poiseuille flow (L2 < 1 % at width 20, second order), Couette flow
+//! with one plate sliding in its plane (linear within 1 %), and float32 ≡ float64 to 1e-4.
+
+use fluid::real::Real;
+use fluid::solver::SurfaceSolver;
+use fluid::surface::mesh;
+
+/// Lower plate height (fraction 0.3 off the lattice) and the gap below it.
+const Z_LOW: f64 = 3.3;
+
+struct Channel {
+    /// Node heights inside the channel and their velocities u_x.
+    z: Vec<f64>,
+    u: Vec<f64>,
+}
+
+/// Runs the two-plate channel of width `h` to steady state. `force` drives Poiseuille flow,
+/// `wall_speed` moves the upper plate in x (Couette).
+fn run_channel<T: Real>(h: f64, nu: f64, force: f64, wall_speed: f64) -> Channel {
+    let (nx, ny) = (2usize, 2usize);
+    let nz = (h + 8.0) as usize;
+    let z_high = Z_LOW + h;
+    let (mut verts, mut tris) = mesh::rectangle(
+        [0.0, 0.0, Z_LOW],
+        [nx as f64, 0.0, 0.0],
+        [0.0, ny as f64, 0.0],
+        2,
+        2,
+    );
+    let (v2, t2) = mesh::rectangle(
+        [0.0, 0.0, z_high],
+        [nx as f64, 0.0, 0.0],
+        [0.0, ny as f64, 0.0],
+        2,
+        2,
+    );
+    let off = verts.len() as u32;
+    let lower = verts.len();
+    verts.extend(v2);
+    tris.extend(t2.iter().map(|t| t.map(|k| k + off)));
+    let vel: Vec<[f64; 3]> = (0..verts.len())
+        .map(|k| {
+            if k < lower {
+                [0.0; 3]
+            } else {
+                [wall_speed, 0.0, 0.0]
+            }
+        })
+        .collect();
+    let n = verts.len();
+    let mut s = SurfaceSolver::<T>::new(
+        [nx, ny, nz],
+        nu,
+        [force, 0.0, 0.0],
+        [0.0; 3],
+        [0.0; 3],
+        tris,
+        n,
+    )
+    .unwrap();
+    let profile = |s: &SurfaceSolver<T>| -> Vec<f64> {
+        (0..nz)
+            .map(|z| s.level().node_moments([0, 0, z as i64]).1[0])
+            .collect()
+    };
+    let mut last = profile(&s);
+    // Steady when a further 500 steps change no velocity by more than 1e-9 of the peak.
+    for _ in 0..200 {
+        for _ in 0..500 {
+            s.step(&verts, &vel).unwrap();
+        }
+        let now = profile(&s);
+        let peak = now.iter().fold(0.0f64, |a, b| a.max(b.abs()));
+        let change = now
+            .iter()
+            .zip(&last)
+            .fold(0.0f64, |a, (x, y)| a.max((x - y).abs()));
+        last = now;
+        if change < 1e-9 * peak {
+            break;
+        }
+    }
+    let mut out = Channel {
+        z: Vec::new(),
+        u: Vec::new(),
+    };
+    for (z, u) in last.iter().enumerate() {
+        let zf = z as f64;
+        if zf > Z_LOW && zf < z_high {
+            out.z.push(zf);
+            out.u.push(*u);
+        }
+    }
+    out
+}
+
+/// Relative L2 error of a profile against `exact(z)`.
+fn l2(c: &Channel, exact: impl Fn(f64) -> f64) -> f64 {
+    let num: f64 =
+        c.z.iter()
+            .zip(&c.u)
+            .map(|(z, u)| (u - exact(*z)).powi(2))
+            .sum();
+    let den: f64 = c.z.iter().map(|z| exact(*z).powi(2)).sum();
+    (num / den).sqrt()
+}
+
+/// Poiseuille error at width `h` for u_max = 0.01 (Ma ≈ 0.017).
+fn poiseuille_error(h: f64) -> f64 {
+    let nu = 0.1;
+    let force = 8.0 * nu * 0.01 / (h * h);
+    let c = run_channel::<f64>(h, nu, force, 0.0);
+    l2(&c, |z| force / (2.0 * nu) * (z - Z_LOW) * (Z_LOW + h - z))
+}
+
+#[test]
+fn poiseuille_between_off_lattice_plates_is_second_order() {
+    let e20 = poiseuille_error(20.0);
+    let e40 = poiseuille_error(40.0);
+    println!(
+        "Poiseuille L2 error: width 20 {:.4e}, width 40 {:.4e}, ratio {:.2}",
+        e20,
+        e40,
+        e20 / e40
+    );
+    assert!(e20 < 0.01, "width 20: L2 = {e20}");
+    assert!(e20 / e40 >= 3.0, "ratio {}", e20 / e40);
+}
+
+#[test]
+fn couette_with_sliding_plate_is_linear() {
+    let (h, speed) = (20.0, 0.01);
+    let c = run_channel::<f64>(h, 0.1, 0.0, speed);
+    let worst = c.z.iter().zip(&c.u).fold(0.0f64, |a, (z, u)| {
+        a.max((u - speed * (z - Z_LOW) / h).abs())
+    });
+    println!("Couette max error {:.3e} of the wall speed", worst / speed);
+    assert!(worst < 0.01 * speed, "max error {worst}");
+}
+
+#[test]
+fn float32_matches_float64_on_the_channel() {
+    let (h, nu) = (20.0, 0.1);
+    let force = 8.0 * nu * 0.01 / (h * h);
+    let a = run_channel::<f64>(h, nu, force, 0.0);
+    let b = run_channel::<f32>(h, nu, force, 0.0);
+    let num: f64 = a.u.iter().zip(&b.u).map(|(x, y)| (x - y).powi(2)).sum();
+    let den: f64 = a.u.iter().map(|x| x * x).sum();
+    let rel = (num / den).sqrt();
+    println!("channel f32 vs f64 relative L2 difference {rel:.3e}");
+    assert!(rel < 1e-4, "{rel}");
+}

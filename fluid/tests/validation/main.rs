@@ -1,0 +1,7 @@
+//! The fluid crate's integration tests: kernel equivalence and the physics acceptance cases of
+//! issue 3, each compared with an analytic solution computed here. Tolerances are the issue's.
+
+mod channel;
+mod common;
+mod kernels;
+mod taylor_green;

@@ -1,0 +1,59 @@
+//! Taylor–Green vortex decay (issue 3 acceptance): u = u0 (−cos kx sin ky, sin kx cos ky, 0)
+//! decays as exp(−ν (kx² + ky²) t), kinetic energy twice as fast; the fitted ν must be within
+//! 1 % of the set value for τ_LB = 0.51, 0.6 and 1.0.
+
+use crate::common::slope;
+use fluid::level::Level;
+use std::f64::consts::PI;
+
+fn fitted_viscosity<T: fluid::real::Real>(tau: f64) -> f64 {
+    let n = 64usize;
+    let nu = (tau - 0.5) / 3.0;
+    let u0 = 0.01;
+    let k = 2.0 * PI / n as f64;
+    let mut lvl = Level::<T>::new([n, n, 1], nu, [0.0; 3]);
+    lvl.init_equilibrium(|p| {
+        let (x, y) = (p[0] as f64, p[1] as f64);
+        let pressure = -u0 * u0 / 4.0 * ((2.0 * k * x).cos() + (2.0 * k * y).cos());
+        (
+            3.0 * pressure,
+            [
+                -u0 * (k * x).cos() * (k * y).sin(),
+                u0 * (k * x).sin() * (k * y).cos(),
+                0.0,
+            ],
+        )
+    });
+    // Run until the amplitude has fallen to about e^-0.5.
+    let steps = (0.5 / (nu * 2.0 * k * k)) as usize;
+    let every = (steps / 40).max(1);
+    let (mut ts, mut le) = (Vec::new(), Vec::new());
+    for s in 0..=steps {
+        if s % every == 0 && s >= steps / 5 {
+            let (_, u) = lvl.macroscopic();
+            let e: f64 = u.iter().map(|v| v[0] * v[0] + v[1] * v[1]).sum();
+            ts.push(s as f64);
+            le.push(e.ln());
+        }
+        lvl.stream_collide();
+    }
+    -slope(&ts, &le) / (2.0 * 2.0 * k * k)
+}
+
+#[test]
+fn taylor_green_viscosity_within_1_percent() {
+    for tau in [0.51, 0.6, 1.0] {
+        let nu = (tau - 0.5) / 3.0;
+        for (name, fit) in [
+            ("f64", fitted_viscosity::<f64>(tau)),
+            ("f32", fitted_viscosity::<f32>(tau)),
+        ] {
+            let err = (fit - nu).abs() / nu;
+            println!(
+                "TGV τ = {tau} {name}: ν_fit = {fit:.6e}, ν = {nu:.6e}, error {:.3} %",
+                100.0 * err
+            );
+            assert!(err < 0.01, "τ = {tau} {name}: relative error {err}");
+        }
+    }
+}
