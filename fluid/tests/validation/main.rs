@@ -3,5 +3,6 @@
 
 mod channel;
 mod common;
+mod galilean;
 mod kernels;
 mod taylor_green;

@@ -1,4 +1,10 @@
-//! `[fluid]`: the two lattice Boltzmann grids and the fluid (docs/method.md §2.1).
+//! `[fluid]`: the lattice Boltzmann grids, the fluid, and the standalone fluid-only mode
+//! (docs/SPEC-fluid.md documents every key; docs/method-fluid.md the method, seed §2.1).
+//!
+//! Geometry is cell-centred in fine lattice units measured from the coarse box's lower corner:
+//! coarse node i sits at 2i + 1 (Δc = 2), fine node j at `fine_offset + j + ½` (Δf = 1). With
+//! an even `fine_offset` every coarse cell holds 2 × 2 × 2 fine cells and coarse nodes fall
+//! between fine nodes, the staggering the seed's multi-step coupling needs (§2.1.4).
 
 use super::error::check;
 use super::{Spec, SpecError};
@@ -14,22 +20,113 @@ pub enum Precision {
     F64,
 }
 
+/// The body the standalone mode moves through the fluid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StandaloneBody {
+    /// The undeformed `[swimmer]` plate (rectangle or trapezoid), leading edge at `position`.
+    Plate,
+    /// A closed triangulated sphere of `sphere_radius` centred at `position`.
+    Sphere,
+}
+
+impl StandaloneBody {
+    /// The key's value as written in a spec.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            StandaloneBody::Plate => "plate",
+            StandaloneBody::Sphere => "sphere",
+        }
+    }
+}
+
+/// How the standalone mode moves the body.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum StandaloneMotion {
+    /// Held still (a fixed body in the `free_stream`).
+    Fixed,
+    /// Rigid translation at constant `velocity`.
+    Translate,
+    /// Rigid plunge z(t) = A0 cos ωt of the whole undeformed body with the `[actuation]`
+    /// amplitude and period, plus rotation α(t) = α0 cos(ωt + ψ) about the x axis through
+    /// `position` when `actuation.rotation_amplitude` ≠ 0, plus `velocity` t.
+    Plunge,
+}
+
+impl StandaloneMotion {
+    /// The key's value as written in a spec.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            StandaloneMotion::Fixed => "fixed",
+            StandaloneMotion::Translate => "translate",
+            StandaloneMotion::Plunge => "plunge",
+        }
+    }
+}
+
+/// `[fluid.standalone]`: the prescribed body of `fluid run` (the fluid tested alone).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct StandaloneSpec {
+    /// Plate or sphere.
+    pub body: StandaloneBody,
+    /// Fixed, translating or plunging.
+    pub motion: StandaloneMotion,
+    /// Reference point at t = 0 (plate: leading-edge centre; sphere: centre), fine units in
+    /// the global frame. Absent: the seed's placement, 50 units behind the fine box's −x face,
+    /// centred in y and z.
+    pub position: Option<[f64; 3]>,
+    /// Rigid translation velocity, fine units per fluid step.
+    pub velocity: [f64; 3],
+    /// Sphere radius, fine units.
+    pub sphere_radius: f64,
+    /// Fluid steps to run; absent: `run.periods × actuation.period`.
+    pub steps: Option<u64>,
+}
+
+impl Default for StandaloneSpec {
+    fn default() -> Self {
+        StandaloneSpec {
+            body: StandaloneBody::Plate,
+            motion: StandaloneMotion::Plunge,
+            position: None,
+            velocity: [0.0; 3],
+            sphere_radius: 5.0,
+            steps: None,
+        }
+    }
+}
+
 /// `[fluid]` keys. Cell counts are node counts; lengths in fine lattice units.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct FluidSpec {
     /// Coarse-grid node counts N_c (x, y, z); spacing Δc = 2.
     pub coarse_cells: [usize; 3],
-    /// Fine-grid node counts N_f (x, y, z); spacing Δf = 1.
+    /// Fine-grid node counts N_f (x, y, z); spacing Δf = 1; each even.
     pub fine_cells: [usize; 3],
-    /// Position of the fine box's lower corner in fine units from the coarse box's corner.
+    /// Position of the fine box's lower faces in fine units from the coarse box's lower faces;
+    /// even integers (whole coarse cells).
     pub fine_offset: [f64; 3],
-    /// Dynamic viscosity μ (ρ = 1, so also ν) in fine lattice units.
+    /// Grid levels: 2 (coarse box with the fine box inside, the seed's set-up) or 1 (the fine
+    /// box alone, periodic).
+    pub levels: u8,
+    /// Dynamic viscosity μ (ρ = 1, so also ν) in fine lattice units; τ_LB = 3μ + ½ on the fine
+    /// grid must exceed ½.
     pub viscosity: f64,
     /// Initial uniform velocity of the whole fluid, fine lattice units per fluid step.
     pub free_stream: [f64; 3],
+    /// Uniform body-force density on the whole fluid (fine units), e.g. to drive a channel.
+    pub body_force: [f64; 3],
     /// Population storage type.
     pub precision: Precision,
+    /// Fluid steps between scans for NaN and Mach > 0.3 (0 disables).
+    pub check_interval: u64,
+    /// Memory the fluid may use, GiB; absent: 90 % of what the machine reports available.
+    pub memory_limit_gib: Option<f64>,
+    /// The standalone mode's prescribed body.
+    pub standalone: StandaloneSpec,
 }
 
 impl Default for FluidSpec {
@@ -37,26 +134,253 @@ impl Default for FluidSpec {
         FluidSpec {
             coarse_cells: [400, 150, 200],
             fine_cells: [200, 100, 150],
-            fine_offset: [40.0, 50.0, 50.0],
+            // −x face 40 units in (seed §2.1.3); centred in y; z as near centre as an even
+            // offset allows ((400 − 150)/2 = 125 → 124).
+            fine_offset: [40.0, 100.0, 124.0],
+            levels: 2,
             viscosity: std::f64::consts::PI / 1000.0,
             free_stream: [0.0; 3],
+            body_force: [0.0; 3],
             precision: Precision::F32,
+            check_interval: 50,
+            memory_limit_gib: None,
+            standalone: StandaloneSpec::default(),
         }
     }
 }
 
+const AXES: [&str; 3] = ["x", "y", "z"];
+
 impl FluidSpec {
     /// Checks the fluid keys and that the fluid can hold the swimmer.
-    pub fn validate(&self, _spec: &Spec) -> Result<(), SpecError> {
+    pub fn validate(&self, spec: &Spec) -> Result<(), SpecError> {
+        if self.viscosity.is_finite() && self.viscosity <= 0.0 {
+            return Err(SpecError::invalid(
+                "fluid.viscosity",
+                format!(
+                    "gives τ_LB = 3μ + ½ = {} on the fine grid, which must be > 0.5 (μ > 0)",
+                    3.0 * self.viscosity + 0.5
+                ),
+            ));
+        }
         check::positive("fluid.viscosity", self.viscosity)?;
         for (i, v) in self.free_stream.iter().enumerate() {
             check::finite(&format!("fluid.free_stream[{i}]"), *v)?;
         }
+        for (i, v) in self.body_force.iter().enumerate() {
+            check::finite(&format!("fluid.body_force[{i}]"), *v)?;
+        }
+        let speed = self.free_stream.iter().map(|v| v * v).sum::<f64>().sqrt();
+        if speed * 3f64.sqrt() > 0.3 {
+            return Err(SpecError::invalid(
+                "fluid.free_stream",
+                format!(
+                    "Mach number |u|/c_s = {:.3} exceeds 0.3",
+                    speed * 3f64.sqrt()
+                ),
+            ));
+        }
+        if let Some(m) = self.memory_limit_gib {
+            check::positive("fluid.memory_limit_gib", m)?;
+        }
+        if self.levels != 1 && self.levels != 2 {
+            return Err(SpecError::invalid(
+                "fluid.levels",
+                format!("must be 1 or 2, got {}", self.levels),
+            ));
+        }
+        for a in 0..3 {
+            if self.fine_cells[a] < 4 || self.fine_cells[a] % 2 != 0 {
+                return Err(SpecError::invalid(
+                    format!("fluid.fine_cells[{a}]"),
+                    format!("must be even and >= 4, got {}", self.fine_cells[a]),
+                ));
+            }
+            if self.levels == 2 && self.coarse_cells[a] < 4 {
+                return Err(SpecError::invalid(
+                    format!("fluid.coarse_cells[{a}]"),
+                    format!("must be >= 4, got {}", self.coarse_cells[a]),
+                ));
+            }
+        }
+        if self.levels == 2 {
+            for a in 0..3 {
+                let off = self.fine_offset[a];
+                let key = format!("fluid.fine_offset[{a}]");
+                check::finite(&key, off)?;
+                if off.fract() != 0.0 || (off as i64) % 2 != 0 {
+                    return Err(SpecError::invalid(
+                        key,
+                        format!("must be an even integer (whole coarse cells), got {off}"),
+                    ));
+                }
+                let coarse_len = 2.0 * self.coarse_cells[a] as f64;
+                let hi = off + self.fine_cells[a] as f64;
+                if off < 4.0 || hi > coarse_len - 4.0 {
+                    return Err(SpecError::invalid(
+                        "fluid.fine_cells",
+                        format!(
+                            "fine box must lie inside the coarse box with 2 coarse cells to spare: along {} it spans {off}..{hi}, the coarse box 0..{coarse_len}",
+                            AXES[a]
+                        ),
+                    ));
+                }
+            }
+        }
+        self.validate_standalone(spec)
+    }
+
+    /// The standalone body must lie inside the fine box, 2 nodes from its faces, over its whole
+    /// motion envelope (plunge ± A0 and rotation included, translation over the run).
+    fn validate_standalone(&self, spec: &Spec) -> Result<(), SpecError> {
+        let s = &self.standalone;
+        check::positive("fluid.standalone.sphere_radius", s.sphere_radius)?;
+        for (i, v) in s.velocity.iter().enumerate() {
+            check::finite(&format!("fluid.standalone.velocity[{i}]"), *v)?;
+        }
+        if let Some(p) = s.position {
+            for (i, v) in p.iter().enumerate() {
+                check::finite(&format!("fluid.standalone.position[{i}]"), *v)?;
+            }
+        }
+        if s.steps == Some(0) {
+            return Err(SpecError::invalid(
+                "fluid.standalone.steps",
+                "must be >= 1, got 0",
+            ));
+        }
+        let (lo, hi) = self.standalone_envelope(spec);
+        let box_lo = self.fine_origin();
+        for a in 0..3 {
+            let box_hi = box_lo[a] + self.fine_cells[a] as f64 - 1.0;
+            if lo[a] < box_lo[a] + 2.0 || hi[a] > box_hi - 2.0 {
+                return Err(SpecError::invalid(
+                    "fluid.standalone.position",
+                    format!(
+                        "the {} must stay inside the fine box with 2 nodes to spare: along {} it reaches {:.2}..{:.2}, the fine nodes span {:.2}..{:.2}",
+                        s.body.as_str(),
+                        AXES[a],
+                        lo[a],
+                        hi[a],
+                        box_lo[a],
+                        box_hi
+                    ),
+                ));
+            }
+        }
         Ok(())
+    }
+
+    /// Global position of fine node (0, 0, 0).
+    pub fn fine_origin(&self) -> [f64; 3] {
+        [
+            self.fine_offset[0] + 0.5,
+            self.fine_offset[1] + 0.5,
+            self.fine_offset[2] + 0.5,
+        ]
+    }
+
+    /// The standalone body's reference point at t = 0 (see [`StandaloneSpec::position`]).
+    pub fn standalone_position(&self) -> [f64; 3] {
+        self.standalone.position.unwrap_or([
+            self.fine_offset[0] + 50.0,
+            self.fine_offset[1] + self.fine_cells[1] as f64 / 2.0,
+            self.fine_offset[2] + self.fine_cells[2] as f64 / 2.0,
+        ])
+    }
+
+    /// Fluid steps of a standalone run.
+    pub fn standalone_steps(&self, spec: &Spec) -> u64 {
+        self.standalone
+            .steps
+            .unwrap_or((spec.run.periods * spec.actuation.period).ceil() as u64)
+    }
+
+    /// Axis-aligned box the standalone body sweeps over the run (lower, upper corners).
+    pub fn standalone_envelope(&self, spec: &Spec) -> ([f64; 3], [f64; 3]) {
+        let s = &self.standalone;
+        let p = self.standalone_position();
+        let (mut lo, mut hi) = match s.body {
+            StandaloneBody::Sphere => {
+                let r = s.sphere_radius;
+                (
+                    [p[0] - r, p[1] - r, p[2] - r],
+                    [p[0] + r, p[1] + r, p[2] + r],
+                )
+            }
+            StandaloneBody::Plate => {
+                let half = 0.5
+                    * spec
+                        .swimmer
+                        .leading_width()
+                        .max(spec.swimmer.trailing_width());
+                // Rotation about x through p swings the half-width into z.
+                let reach = if s.motion == StandaloneMotion::Plunge
+                    && spec.actuation.rotation_amplitude != 0.0
+                {
+                    half
+                } else {
+                    0.0
+                };
+                (
+                    [p[0], p[1] - half, p[2] - reach],
+                    [p[0] + spec.swimmer.length, p[1] + half, p[2] + reach],
+                )
+            }
+        };
+        if s.motion == StandaloneMotion::Plunge {
+            lo[2] -= spec.actuation.amplitude;
+            hi[2] += spec.actuation.amplitude;
+        }
+        if s.motion != StandaloneMotion::Fixed {
+            let t = self.standalone_steps(spec) as f64;
+            for a in 0..3 {
+                let d = s.velocity[a] * t;
+                lo[a] += d.min(0.0);
+                hi[a] += d.max(0.0);
+            }
+        }
+        (lo, hi)
     }
 
     /// Fluid density (fixed to 1 in lattice units).
     pub fn density(&self) -> f64 {
         1.0
+    }
+
+    /// Fine-grid τ_LB = 3μ/ρ + ½ (eq. 8 with λ = −1/τ).
+    pub fn tau_fine(&self) -> f64 {
+        3.0 * self.viscosity / self.density() + 0.5
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::spec::Spec;
+
+    fn err(set: &[&str]) -> String {
+        let v: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+        Spec::from_overrides(&v).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn default_fluid_is_valid_and_staggered() {
+        let s = Spec::from_overrides(&[]).unwrap();
+        assert_eq!(s.fluid.fine_origin(), [40.5, 100.5, 124.5]);
+        assert!((s.fluid.tau_fine() - 0.50942).abs() < 1e-5);
+    }
+
+    #[test]
+    fn bad_fluid_keys_are_named() {
+        assert!(err(&["fluid.viscosity=0.0"]).contains("fluid.viscosity: gives τ_LB"));
+        assert!(err(&["fluid.fine_offset=[41.0, 100.0, 124.0]"])
+            .contains("fluid.fine_offset[0]: must be an even integer"));
+        assert!(err(&["fluid.fine_offset=[760.0, 100.0, 124.0]"])
+            .contains("fine box must lie inside the coarse box"));
+        assert!(err(&["fluid.fine_cells=[201, 100, 150]"]).contains("fluid.fine_cells[0]"));
+        assert!(err(&["fluid.levels=3"]).contains("fluid.levels"));
+        assert!(err(&["fluid.standalone.position=[20.0, 150.0, 199.0]"])
+            .contains("must stay inside the fine box"));
+        assert!(err(&["fluid.free_stream=[0.2, 0.0, 0.0]"]).contains("Mach"));
     }
 }
