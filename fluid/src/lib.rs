@@ -4,6 +4,7 @@
 //! float32 or float64 storage, periodic boxes, body forces, moving triangulated thin surfaces
 //! with interpolated bounce-back and momentum-exchange forces spread to the surface nodes.
 
+pub mod api;
 pub mod bandwidth;
 pub mod bench;
 pub mod boundary;
@@ -18,4 +19,9 @@ pub mod output;
 pub mod real;
 pub mod safety;
 pub mod solver;
+pub mod standalone;
 pub mod surface;
+
+pub use api::{FieldSnapshot, FluidSolver};
+pub use error::FluidError;
+pub mod run;

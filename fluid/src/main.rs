@@ -1,5 +1,96 @@
-//! The `fluid` executable: a thin command line over the `fluid` library.
-fn main() {
-    eprintln!("fluid: not yet implemented");
-    std::process::exit(2);
+//! The `fluid` executable: a thin command line over the `fluid` library. Exit codes: 0 done,
+//! 1 the run failed (unstable flow, I/O), 2 bad input (arguments, spec, grid too large,
+//! existing output folder).
+
+mod cli;
+
+use clap::Parser;
+use cli::{Cli, Command};
+use std::process::ExitCode;
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Run {
+            spec,
+            set,
+            out,
+            quiet,
+        } => {
+            let spec = match shared::spec::Spec::load(&spec, &set) {
+                Ok(s) => s,
+                Err(e) => {
+                    eprintln!("fluid: {e}");
+                    return ExitCode::from(2);
+                }
+            };
+            let result = fluid::run::run_standalone(&spec, &out, |step, total| {
+                if !quiet {
+                    eprint!("\rfluid: step {step} / {total}");
+                }
+            });
+            if !quiet {
+                eprintln!();
+            }
+            match result {
+                Ok(summary) => {
+                    println!(
+                        "fluid: {} steps in {:.1} s ({:.1} MLUPS); outputs in {}",
+                        summary.steps,
+                        summary.seconds,
+                        summary.mlups,
+                        out.display()
+                    );
+                    ExitCode::SUCCESS
+                }
+                Err(e) => {
+                    eprintln!("fluid: {e}");
+                    ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
+                }
+            }
+        }
+        Command::Bench {
+            json,
+            quick,
+            threads,
+        } => {
+            if threads == 0 {
+                eprintln!("fluid: --threads must be >= 1");
+                return ExitCode::from(2);
+            }
+            let pool = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+                Ok(p) => p,
+                Err(e) => {
+                    eprintln!("fluid: cannot start {threads} threads: {e}");
+                    return ExitCode::from(1);
+                }
+            };
+            let report = pool.install(|| fluid::bench::run(quick));
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&report).expect("report serialises")
+                );
+            } else {
+                println!(
+                    "bandwidth: copy {:.1} GB/s, in-place RMW {:.1} GB/s ({} threads)",
+                    report.copy_bytes_per_s / 1e9,
+                    report.rmw_bytes_per_s / 1e9,
+                    report.threads
+                );
+                for c in &report.cases {
+                    println!(
+                        "{:<16} {} {:?}: {:7.1} MLUPS, {} B/update, roofline fraction {:.2}",
+                        c.case,
+                        c.precision,
+                        c.cells,
+                        c.mlups,
+                        c.bytes_per_cell_update,
+                        c.roofline_fraction
+                    );
+                }
+            }
+            ExitCode::SUCCESS
+        }
+    }
 }

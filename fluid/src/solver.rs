@@ -9,6 +9,23 @@ use crate::safety;
 use crate::surface::{find_crossings, Crossing};
 use serde::{Deserialize, Serialize};
 
+/// How to build one level: grid, fluid and frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LevelConfig {
+    /// Node counts.
+    pub dims: [usize; 3],
+    /// Kinematic viscosity in the level's units.
+    pub viscosity: f64,
+    /// Body-force density.
+    pub force: [f64; 3],
+    /// Initial uniform velocity.
+    pub free_stream: [f64; 3],
+    /// Position of node (0, 0, 0) in the caller's frame.
+    pub origin: [f64; 3],
+    /// Bytes the populations may take; `None`: 90 % of what the machine has available.
+    pub memory_limit: Option<u128>,
+}
+
 /// A periodic fluid level with a moving triangulated surface in it.
 #[derive(Debug, Clone)]
 pub struct SurfaceSolver<T: Real> {
@@ -51,6 +68,31 @@ impl<T: Real> SurfaceSolver<T> {
         triangles: Vec<[u32; 3]>,
         nodes: usize,
     ) -> Result<Self, FluidError> {
+        let config = LevelConfig {
+            dims,
+            viscosity: nu,
+            force,
+            free_stream,
+            origin,
+            memory_limit: None,
+        };
+        Self::with_config(&config, triangles, nodes)
+    }
+
+    /// A solver as [`LevelConfig`] describes it.
+    pub fn with_config(
+        config: &LevelConfig,
+        triangles: Vec<[u32; 3]>,
+        nodes: usize,
+    ) -> Result<Self, FluidError> {
+        let LevelConfig {
+            dims,
+            viscosity: nu,
+            force,
+            free_stream,
+            origin,
+            memory_limit,
+        } = *config;
         if dims.contains(&0) {
             return Err(FluidError::input(
                 "fluid grid",
@@ -71,7 +113,7 @@ impl<T: Real> SurfaceSolver<T> {
                 ));
             }
         }
-        safety::check_memory::<T>("fluid level", dims, None)?;
+        safety::check_memory::<T>("fluid level", dims, memory_limit)?;
         let mut level = Level::new(dims, nu, force);
         level.init_equilibrium(|_| (0.0, free_stream));
         Ok(SurfaceSolver {
@@ -93,6 +135,16 @@ impl<T: Real> SurfaceSolver<T> {
     /// Sets how often (in steps) the flow is scanned for NaN and Mach > 0.3; 0 disables.
     pub fn set_check_interval(&mut self, every: u64) {
         self.check_every = every;
+    }
+
+    /// Position of node (0, 0, 0) in the caller's frame.
+    pub fn origin(&self) -> [f64; 3] {
+        self.origin
+    }
+
+    /// The surface triangles.
+    pub fn triangles(&self) -> &[[u32; 3]] {
+        &self.triangles
     }
 
     /// The fluid level.

@@ -2,6 +2,7 @@
 //! issue 3, each compared with an analytic solution computed here. Tolerances are the issue's.
 
 mod channel;
+mod cli;
 mod common;
 mod galilean;
 mod kernels;

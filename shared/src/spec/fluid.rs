@@ -190,7 +190,7 @@ impl FluidSpec {
             ));
         }
         for a in 0..3 {
-            if self.fine_cells[a] < 4 || self.fine_cells[a] % 2 != 0 {
+            if self.fine_cells[a] < 4 || !self.fine_cells[a].is_multiple_of(2) {
                 return Err(SpecError::invalid(
                     format!("fluid.fine_cells[{a}]"),
                     format!("must be even and >= 4, got {}", self.fine_cells[a]),
@@ -204,11 +204,11 @@ impl FluidSpec {
             }
         }
         if self.levels == 2 {
-            for a in 0..3 {
+            for (a, axis) in AXES.iter().enumerate() {
                 let off = self.fine_offset[a];
                 let key = format!("fluid.fine_offset[{a}]");
                 check::finite(&key, off)?;
-                if off.fract() != 0.0 || (off as i64) % 2 != 0 {
+                if off.fract() != 0.0 || (off as i64).rem_euclid(2) != 0 {
                     return Err(SpecError::invalid(
                         key,
                         format!("must be an even integer (whole coarse cells), got {off}"),
@@ -221,7 +221,7 @@ impl FluidSpec {
                         "fluid.fine_cells",
                         format!(
                             "fine box must lie inside the coarse box with 2 coarse cells to spare: along {} it spans {off}..{hi}, the coarse box 0..{coarse_len}",
-                            AXES[a]
+                            axis
                         ),
                     ));
                 }

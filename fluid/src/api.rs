@@ -1,0 +1,152 @@
+//! [`FluidSolver`]: the fluid slave's whole surface, precision chosen at run time from the
+//! spec, so callers (the coordinator, `fluid run`, tests) need no generics.
+
+use crate::error::FluidError;
+use crate::real::Real;
+use crate::solver::{LevelConfig, SolverState, SurfaceSolver};
+use shared::spec::{Precision, Spec};
+
+/// The fluid solver built from a spec: float32 or float64 storage.
+#[derive(Debug, Clone)]
+pub enum FluidSolver {
+    /// Populations stored as f32 deviations.
+    F32(SurfaceSolver<f32>),
+    /// Populations stored as f64 deviations.
+    F64(SurfaceSolver<f64>),
+}
+
+/// One level's fields on its nodes, x fastest, ready for output.
+#[derive(Debug, Clone)]
+pub struct FieldSnapshot {
+    /// Node counts.
+    pub dims: [usize; 3],
+    /// Position of node (0, 0, 0), global fine units.
+    pub origin: [f64; 3],
+    /// Node spacing, fine units.
+    pub spacing: f64,
+    /// Density ρ.
+    pub density: Vec<f32>,
+    /// Velocity (interleaved x, y, z), fine units per fluid step.
+    pub velocity: Vec<f32>,
+    /// |∇ × u| by periodic central differences.
+    pub vorticity: Vec<f32>,
+}
+
+macro_rules! both {
+    ($self:expr, $s:ident => $e:expr) => {
+        match $self {
+            FluidSolver::F32($s) => $e,
+            FluidSolver::F64($s) => $e,
+        }
+    };
+}
+
+impl FluidSolver {
+    /// Builds the fluid of `spec` around a surface of `triangles` over `node_count` nodes
+    /// (positions in the global frame: fine units from the coarse box's lower corner).
+    ///
+    /// `fluid.levels = 1` gives the fine box alone, periodic. `fluid.levels = 2` (the seed's
+    /// coarse box around it) is refused with [`FluidError::Unsupported`]: the two-level
+    /// coupling is not implemented in this version.
+    pub fn from_spec(
+        spec: &Spec,
+        triangles: &[[u32; 3]],
+        node_count: usize,
+    ) -> Result<Self, FluidError> {
+        let f = &spec.fluid;
+        if f.levels != 1 {
+            return Err(FluidError::Unsupported(format!(
+                "fluid.levels = {}: two-level grid refinement is not implemented in this version; set fluid.levels = 1 (the fine box alone, periodic)",
+                f.levels
+            )));
+        }
+        let config = LevelConfig {
+            dims: f.fine_cells,
+            viscosity: f.viscosity / f.density(),
+            force: f.body_force,
+            free_stream: f.free_stream,
+            origin: f.fine_origin(),
+            memory_limit: f
+                .memory_limit_gib
+                .map(|g| (g * (1u64 << 30) as f64) as u128),
+        };
+        let tris = triangles.to_vec();
+        let mut solver = match f.precision {
+            Precision::F32 => {
+                FluidSolver::F32(SurfaceSolver::with_config(&config, tris, node_count)?)
+            }
+            Precision::F64 => {
+                FluidSolver::F64(SurfaceSolver::with_config(&config, tris, node_count)?)
+            }
+        };
+        both!(&mut solver, s => s.set_check_interval(f.check_interval));
+        Ok(solver)
+    }
+
+    /// One fluid step of the fine level (DESIGN.md "One step", item 2): the surface at
+    /// `positions` moving at `velocities` is the boundary; returns the force of the fluid on
+    /// each surface node.
+    pub fn step(
+        &mut self,
+        positions: &[[f64; 3]],
+        velocities: &[[f64; 3]],
+    ) -> Result<&[[f64; 3]], FluidError> {
+        both!(self, s => s.step(positions, velocities))
+    }
+
+    /// Fine steps taken.
+    pub fn steps(&self) -> u64 {
+        both!(self, s => s.level().steps())
+    }
+
+    /// Checkpoint of the evolving state.
+    pub fn state(&self) -> SolverState {
+        both!(self, s => s.state())
+    }
+
+    /// Restores a checkpoint taken from a solver built from the same spec and surface.
+    pub fn restore(&mut self, state: &SolverState) -> Result<(), FluidError> {
+        both!(self, s => s.restore(state))
+    }
+
+    /// Fine-level fields for output.
+    pub fn fine_fields(&self) -> FieldSnapshot {
+        both!(self, s => snapshot(s))
+    }
+
+    /// Total fluid mass on the fine level.
+    pub fn total_mass(&self) -> f64 {
+        both!(self, s => s.level().total_mass())
+    }
+}
+
+fn snapshot<T: Real>(s: &SurfaceSolver<T>) -> FieldSnapshot {
+    let lvl = s.level();
+    let dims = lvl.dims();
+    let (rho, vel) = lvl.macroscopic();
+    let [nx, ny, nz] = dims;
+    let at = |x: usize, y: usize, z: usize| x + nx * (y + ny * z);
+    let mut vort = Vec::with_capacity(rho.len());
+    for z in 0..nz {
+        for y in 0..ny {
+            for x in 0..nx {
+                let (xp, xm) = (at((x + 1) % nx, y, z), at((x + nx - 1) % nx, y, z));
+                let (yp, ym) = (at(x, (y + 1) % ny, z), at(x, (y + ny - 1) % ny, z));
+                let (zp, zm) = (at(x, y, (z + 1) % nz), at(x, y, (z + nz - 1) % nz));
+                let d = |p: usize, m: usize, c: usize| 0.5 * (vel[p][c] - vel[m][c]);
+                let wx = d(yp, ym, 2) - d(zp, zm, 1);
+                let wy = d(zp, zm, 0) - d(xp, xm, 2);
+                let wz = d(xp, xm, 1) - d(yp, ym, 0);
+                vort.push((wx * wx + wy * wy + wz * wz).sqrt() as f32);
+            }
+        }
+    }
+    FieldSnapshot {
+        dims,
+        origin: s.origin(),
+        spacing: 1.0,
+        density: rho.iter().map(|&r| r as f32).collect(),
+        velocity: vel.iter().flat_map(|v| v.map(|c| c as f32)).collect(),
+        vorticity: vort,
+    }
+}

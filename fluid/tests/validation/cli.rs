@@ -1,0 +1,199 @@
+//! The `fluid` executable: every bad-input class exits with code 2 and a message naming the
+//! field; an unstable run stops with step, level and node; `fluid bench --json --quick` has
+//! the keys issue 3 asks for; a standalone run writes its documented files.
+
+use std::path::Path;
+use std::process::Command;
+
+const BIN: &str = env!("CARGO_BIN_EXE_fluid");
+
+/// A small valid standalone spec: 64 × 32 × 32 periodic fine box, sphere of radius 4.
+const SMALL: &str = r#"
+[swimmer]
+mass_ratio = 1.0
+frequency_ratio = 1.1
+[fluid]
+levels = 1
+fine_cells = [64, 32, 32]
+fine_offset = [40.0, 100.0, 124.0]
+free_stream = [0.02, 0.0, 0.0]
+viscosity = 0.05
+[fluid.standalone]
+body = "sphere"
+motion = "fixed"
+position = [70.0, 116.0, 140.0]
+sphere_radius = 4.0
+steps = 40
+[run]
+output_interval = 10
+field_interval = 20
+"#;
+
+fn run_with(dir: &Path, text: &str, extra: &[&str]) -> (i32, String) {
+    let spec = dir.join("spec.toml");
+    std::fs::write(&spec, text).unwrap();
+    let out = dir.join("out");
+    let o = Command::new(BIN)
+        .arg("run")
+        .arg("--spec")
+        .arg(&spec)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .args(extra)
+        .output()
+        .unwrap();
+    (
+        o.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&o.stderr).into_owned(),
+    )
+}
+
+fn assert_bad(extra: &[&str], needle: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, err) = run_with(dir.path(), SMALL, extra);
+    assert_eq!(code, 2, "{extra:?}: {err}");
+    assert!(
+        err.contains(needle),
+        "{extra:?}: expected `{needle}` in: {err}"
+    );
+    assert!(!dir.path().join("out").exists(), "no output for bad input");
+}
+
+#[test]
+fn bad_inputs_exit_2_naming_the_field() {
+    assert_bad(&["--set", "fluid.viscocity=0.1"], "viscocity");
+    assert_bad(
+        &["--set", "fluid.viscosity=-0.1"],
+        "fluid.viscosity: gives τ_LB",
+    );
+    assert_bad(
+        &[
+            "--set",
+            "fluid.levels=2",
+            "--set",
+            "fluid.coarse_cells=[40, 80, 80]",
+        ],
+        "fine box must lie inside the coarse box",
+    );
+    assert_bad(
+        &["--set", "fluid.standalone.position=[44.0, 116.0, 140.0]"],
+        "must stay inside the fine box",
+    );
+    assert_bad(
+        &["--set", "fluid.memory_limit_gib=0.001"],
+        "fluid grid needs an estimated",
+    );
+    assert_bad(
+        &[
+            "--set",
+            "fluid.fine_offset=[41.0, 100.0, 124.0]",
+            "--set",
+            "fluid.levels=2",
+        ],
+        "fluid.fine_offset[0]",
+    );
+    assert_bad(
+        &[
+            "--set",
+            "fluid.levels=2",
+            "--set",
+            "fluid.coarse_cells=[100, 100, 150]",
+        ],
+        "fluid.levels = 2",
+    );
+    // A missing spec file and an existing output folder.
+    let o = Command::new(BIN)
+        .args(["run", "--spec", "/nonexistent/s.toml", "--out", "/tmp/x"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("/nonexistent/s.toml"));
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("out")).unwrap();
+    let (code, err) = run_with(dir.path(), SMALL, &[]);
+    assert_eq!(code, 2);
+    assert!(err.contains("already exists"), "{err}");
+    // clap's own argument errors also exit 2.
+    let o = Command::new(BIN).args(["run", "--spec"]).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+}
+
+#[test]
+fn unstable_run_stops_with_step_level_and_node() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, err) = run_with(
+        dir.path(),
+        SMALL,
+        &[
+            "--set",
+            "fluid.body_force=[0.003, 0.0, 0.0]",
+            "--set",
+            "fluid.check_interval=10",
+            "--set",
+            "fluid.standalone.steps=400",
+        ],
+    );
+    assert_eq!(code, 1, "{err}");
+    assert!(
+        err.contains("fluid unstable at step")
+            && err.contains("level fine")
+            && err.contains("Mach number"),
+        "{err}"
+    );
+}
+
+#[test]
+fn standalone_run_writes_forces_and_snapshots() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, err) = run_with(dir.path(), SMALL, &[]);
+    assert_eq!(code, 0, "{err}");
+    let out = dir.path().join("out");
+    let csv = std::fs::read_to_string(out.join("forces.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], "step,time,fx,fy,fz,mx,my,mz");
+    assert_eq!(lines.len(), 1 + 4);
+    // The stream pushes the sphere downstream.
+    let fx: f64 = lines[4].split(',').nth(2).unwrap().parse().unwrap();
+    assert!(fx > 0.0, "{}", lines[4]);
+    for f in [
+        "fluid.pvd",
+        "surface.pvd",
+        "fluid_000020.vti",
+        "fluid_000040.vti",
+        "surface_000040.vtp",
+        "summary.json",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let vti = std::fs::read(out.join("fluid_000040.vti")).unwrap();
+    let head = String::from_utf8_lossy(&vti[..vti.len().min(2000)]);
+    for name in ["velocity", "density", "vorticity_magnitude"] {
+        assert!(head.contains(name), "{name} not in vti");
+    }
+}
+
+#[test]
+fn bench_quick_json_has_the_issue_keys() {
+    let o = Command::new(BIN)
+        .args(["bench", "--json", "--quick"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["bandwidth_bytes_per_s"].as_f64().unwrap() > 0.0);
+    assert!(v["copy_bytes_per_s"].as_f64().unwrap() > 0.0);
+    assert!(v["rmw_bytes_per_s"].as_f64().unwrap() > 0.0);
+    let cases = v["cases"].as_array().unwrap();
+    assert_eq!(cases.len(), 4);
+    for c in cases {
+        for k in ["mlups", "bytes_per_cell_update", "roofline_fraction"] {
+            assert!(c[k].as_f64().unwrap() > 0.0, "{k} in {c}");
+        }
+    }
+    let f32_box = cases
+        .iter()
+        .find(|c| c["case"] == "periodic_box" && c["precision"] == "f32")
+        .unwrap();
+    assert_eq!(f32_box["bytes_per_cell_update"].as_u64(), Some(152));
+}
