@@ -1,5 +1,5 @@
-//! The `solid` executable: a thin command line over the `solid` library.
+//! The `solid` executable: a thin command line over the `solid` library (see `solid --help`).
+
 fn main() {
-    eprintln!("solid: not yet implemented");
-    std::process::exit(2);
+    std::process::exit(solid::cli::main());
 }

@@ -1,8 +1,15 @@
 //! `[swimmer]`: the plate's shape, size, lattice, mass and stiffness (docs/method.md §2.2).
 
 use super::error::check;
-use super::SpecError;
+use super::{Spec, SpecError};
+use crate::sader;
 use serde::{Deserialize, Serialize};
+
+/// Poisson ratio of the triangular spring lattice (seed §2.1.2): fixed, not a spec key.
+pub const POISSON_RATIO: f64 = 1.0 / 3.0;
+
+/// Default margin of the stability bound: the default k_s puts V_p at half of Δs / Δt_s.
+pub const DEFAULT_WAVE_MARGIN: f64 = 0.5;
 
 /// Plan-form of the plate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -43,6 +50,9 @@ pub struct SwimmerSpec {
     pub stretch_stiffness: Option<f64>,
     /// Dashpot coefficient α of eq. (18), in units of the critical value (see docs/SPEC.md).
     pub dashpot: f64,
+    /// Bending-stiffness factor of the units on the sloped edges of a trapezoid (§2.2.2);
+    /// 1 leaves them as the cell-area rule gives.
+    pub sloped_edge_factor: f64,
 }
 
 impl Default for SwimmerSpec {
@@ -60,6 +70,7 @@ impl Default for SwimmerSpec {
             bending_rigidity: None,
             stretch_stiffness: None,
             dashpot: 0.01,
+            sloped_edge_factor: 1.0,
         }
     }
 }
@@ -115,7 +126,125 @@ impl SwimmerSpec {
             check::positive("swimmer.stretch_stiffness", ks)?;
         }
         check::non_negative("swimmer.dashpot", self.dashpot)?;
+        check::positive("swimmer.sloped_edge_factor", self.sloped_edge_factor)?;
         Ok(())
+    }
+
+    /// Checks that need other sections (the fluid for φ → EI, the run for Δt_s): the derived
+    /// constants exist and the solid time step is stable, Δt_s < Δs / V_p (seed §2.1.2).
+    pub fn validate_with(&self, spec: &Spec) -> Result<(), SpecError> {
+        self.derived(spec).map(|_| ())
+    }
+
+    /// Mean width w̄: w for a rectangle, (w_l + w_t)/2 for a trapezoid (same area L w̄).
+    pub fn mean_width(&self) -> f64 {
+        0.5 * (self.leading_width() + self.trailing_width())
+    }
+
+    /// Thickness profile b(x)/b̄ of eq. (28), x from the leading edge.
+    pub fn thickness_factor(&self, x: f64) -> f64 {
+        let a = self.taper_ratio;
+        2.0 / (a + 1.0) * (a - (a - 1.0) * (x / self.length).clamp(0.0, 1.0))
+    }
+
+    /// The constants the solid needs, derived from the spec and checked.
+    pub fn derived(&self, spec: &Spec) -> Result<SwimmerDerived, SpecError> {
+        let rho = spec.fluid.density();
+        let sigma = self.mean_areal_density(rho);
+        check::positive("swimmer.mass_ratio", sigma)?;
+        let w = self.mean_width();
+        let ei_ref = match (self.bending_rigidity, self.frequency_ratio) {
+            (Some(ei), _) => ei,
+            (None, Some(phi)) => {
+                let strip = sader::Strip {
+                    length: self.length,
+                    width: w,
+                    areal_density: sigma,
+                    fluid_density: rho,
+                    viscosity: spec.fluid.viscosity,
+                };
+                strip.rigidity_for_frequency(spec.actuation.omega() / phi)
+            }
+            (None, None) => f64::NAN,
+        };
+        if !(ei_ref.is_finite() && ei_ref > 0.0) {
+            return Err(SpecError::invalid(
+                "swimmer.frequency_ratio",
+                format!("gives no positive finite bending rigidity (EI = {ei_ref})"),
+            ));
+        }
+        // D = EI / (w (1 − ν²)) (eq. 26), k_b = 4 D / (3√3).
+        let plate_d = ei_ref / (w * (1.0 - POISSON_RATIO * POISSON_RATIO));
+        let bend_stiffness = 4.0 * plate_d / (3.0 * 3f64.sqrt());
+        let dt = spec.run.solid_time_step();
+        let ds = self.node_spacing;
+        // The lightest material (trailing edge of a tapered plate) has the fastest waves.
+        let sigma_min = sigma * self.thickness_factor(self.length);
+        let stretch_stiffness = match self.stretch_stiffness {
+            Some(ks) => ks,
+            None => {
+                let vp = DEFAULT_WAVE_MARGIN * ds / dt;
+                4.0 * sigma_min * vp * vp / (3.0 * 3f64.sqrt())
+            }
+        };
+        // 2D P-wave modulus of the spring lattice λ + 2μ = 3√3 k_s / 4 (λ = μ = √3 k_s / 4).
+        let vp = (3.0 * 3f64.sqrt() * stretch_stiffness / (4.0 * sigma_min)).sqrt();
+        if dt >= ds / vp {
+            return Err(SpecError::invalid(
+                "swimmer.stretch_stiffness",
+                format!(
+                    "unstable solid time step: Δt_s = {dt} (run.substeps = {}) must be < Δs / V_p = {} \
+                     (k_s = {stretch_stiffness}, V_p = {vp}); lower k_s or raise run.substeps",
+                    spec.run.substeps,
+                    ds / vp
+                ),
+            ));
+        }
+        // The Verlet bound itself, ω_max Δt_s < 2 (with a 10 % margin), on the lattice's fastest
+        // modes: in-plane ω² = 6 k_s / m on the lightest nodes (the zone-boundary mode of the
+        // triangular spring lattice), out-of-plane ω² = 32 k_b / (m Δs²) where k_b/m ∝ b² is
+        // largest (the leading edge); the seed's V_p bound alone allows k_s up to 4/3 of it.
+        let cell = 0.5 * 3f64.sqrt() * ds * ds;
+        let omega_stretch = (6.0 * stretch_stiffness / (sigma_min * cell)).sqrt();
+        if omega_stretch * dt >= 1.8 {
+            return Err(SpecError::invalid(
+                "swimmer.stretch_stiffness",
+                format!(
+                    "unstable solid time step: in-plane waves of ω = {omega_stretch} need \
+                     Δt_s < {}, got {dt}; lower k_s or raise run.substeps",
+                    1.8 / omega_stretch
+                ),
+            ));
+        }
+        let b_max = self.thickness_factor(0.0);
+        let omega_bend = (32.0 * bend_stiffness * b_max * b_max / (sigma * cell * ds * ds)).sqrt();
+        if omega_bend * dt >= 1.8 {
+            let key = if self.bending_rigidity.is_some() {
+                "swimmer.bending_rigidity"
+            } else {
+                "swimmer.frequency_ratio"
+            };
+            return Err(SpecError::invalid(
+                key,
+                format!(
+                    "unstable solid time step: bending waves of ω = {omega_bend} (EI = {ei_ref}) need \
+                     Δt_s < {}, got {dt}; lower the rigidity, raise swimmer.node_spacing or run.substeps",
+                    1.8 / omega_bend
+                ),
+            ));
+        }
+        let m_mean = sigma * cell;
+        let dashpot = self.dashpot * (2.0 * stretch_stiffness * m_mean).sqrt();
+        Ok(SwimmerDerived {
+            areal_density: sigma,
+            mean_width: w,
+            bending_rigidity: ei_ref,
+            plate_rigidity: plate_d,
+            bend_stiffness,
+            stretch_stiffness,
+            dashpot,
+            p_wave_speed: vp,
+        })
     }
 
     /// Mean areal density σ̄ = ρ_s b̄ for fluid density `rho` (σ̄ = ρ L / T).
@@ -136,4 +265,25 @@ impl SwimmerSpec {
     pub fn trailing_width(&self) -> f64 {
         self.leading_width() / self.width_ratio
     }
+}
+
+/// Constants derived from `[swimmer]` with the other sections (lattice units).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SwimmerDerived {
+    /// Mean areal density σ̄ = ρ_s b̄.
+    pub areal_density: f64,
+    /// Mean width w̄.
+    pub mean_width: f64,
+    /// EI_ref of the uniform plate of mean thickness and width w̄.
+    pub bending_rigidity: f64,
+    /// Plate rigidity D = EI_ref / (w̄ (1 − ν²)) of the mean thickness (eq. 26).
+    pub plate_rigidity: f64,
+    /// k_b of a full bending unit at the mean thickness, 4 D / (3√3).
+    pub bend_stiffness: f64,
+    /// k_s of a full stretching spring.
+    pub stretch_stiffness: f64,
+    /// Dashpot coefficient α of eq. (18) in force per velocity.
+    pub dashpot: f64,
+    /// P-wave speed of the lightest material, √(3√3 k_s / (4 σ_min)).
+    pub p_wave_speed: f64,
 }

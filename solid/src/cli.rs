@@ -1,0 +1,472 @@
+//! The `solid` command line: arguments parsed by clap, validated into a spec, then one library
+//! call per subcommand. Bad input (spec, overrides, loads file) exits with code 2 and a message
+//! naming the key or file; every output directory is written under a temporary name beside
+//! the target and renamed at the end, so a failed run leaves no complete-looking result.
+
+use crate::diagnostics;
+use crate::error::SolidError;
+use crate::loads::LoadSeries;
+use crate::modal;
+use crate::pipeline::Plate;
+use crate::statics;
+use anyhow::Context;
+use clap::{Args, Parser, Subcommand};
+use shared::Spec;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+/// Lattice spring plate solver (flexswim).
+#[derive(Debug, Parser)]
+#[command(name = "solid", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Static equilibrium under an end line load and/or an internal moment.
+    Static(StaticArgs),
+    /// Dynamic run under prescribed nodal loads (CSV time series) and the spec's actuation.
+    Run(RunArgs),
+    /// First natural frequencies in vacuum (linearised stiffness and masses).
+    Modal(ModalArgs),
+    /// Cost of one substep for the spec's plate and a 4× finer lattice.
+    Bench(BenchArgs),
+}
+
+#[derive(Debug, Args)]
+struct SpecArgs {
+    /// Swimmer spec (TOML); the built-in reference case when absent.
+    #[arg(long)]
+    spec: Option<PathBuf>,
+    /// Override a spec key, e.g. --set swimmer.taper_ratio=5 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    set: Vec<String>,
+}
+
+#[derive(Debug, Args)]
+struct StaticArgs {
+    #[command(flatten)]
+    spec: SpecArgs,
+    /// End line load α = P L_f² / EI̅.
+    #[arg(long, default_value_t = 0.0)]
+    tip_load: f64,
+    /// Constant internal moment with radius of curvature R = R_OVER_L × L_f on the active section.
+    #[arg(long, value_name = "R_OVER_L")]
+    moment_radius: Option<f64>,
+    /// Relative residual force at which the solve stops.
+    #[arg(long, default_value_t = 1e-7)]
+    tolerance: f64,
+    /// Substeps at most.
+    #[arg(long, default_value_t = 5_000_000)]
+    max_iterations: u64,
+    /// Output directory.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+struct RunArgs {
+    #[command(flatten)]
+    spec: SpecArgs,
+    /// Loads CSV (`step,node,fx,fy,fz`) or `zero`.
+    #[arg(long, default_value = "zero")]
+    loads: String,
+    /// Fluid steps to run.
+    #[arg(long)]
+    steps: u64,
+    /// Output directory.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+#[derive(Debug, Args)]
+struct ModalArgs {
+    #[command(flatten)]
+    spec: SpecArgs,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+    /// Number of frequencies.
+    #[arg(long, default_value_t = 3)]
+    count: usize,
+}
+
+#[derive(Debug, Args)]
+struct BenchArgs {
+    #[command(flatten)]
+    spec: SpecArgs,
+    /// Substeps to time per lattice.
+    #[arg(long, default_value_t = 20_000)]
+    substeps: u64,
+}
+
+/// A failure and its exit code: 2 for bad input, 1 otherwise.
+struct Failure {
+    code: i32,
+    error: anyhow::Error,
+}
+
+fn input(e: impl Into<anyhow::Error>) -> Failure {
+    Failure {
+        code: 2,
+        error: e.into(),
+    }
+}
+
+fn runtime(e: impl Into<anyhow::Error>) -> Failure {
+    Failure {
+        code: 1,
+        error: e.into(),
+    }
+}
+
+fn classify(e: SolidError) -> Failure {
+    match e {
+        SolidError::Spec(_)
+        | SolidError::Lattice(_)
+        | SolidError::Loads { .. }
+        | SolidError::NotFinite { .. }
+        | SolidError::NodeCount { .. } => input(e),
+        _ => runtime(e),
+    }
+}
+
+/// Runs the command line; returns the process exit code.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    match dispatch(cli) {
+        Ok(()) => 0,
+        Err(f) => {
+            eprintln!("solid: error: {:#}", f.error);
+            f.code
+        }
+    }
+}
+
+fn load_spec(a: &SpecArgs) -> Result<Spec, Failure> {
+    let spec = match &a.spec {
+        Some(p) => Spec::load(p, &a.set),
+        None => Spec::from_overrides(&a.set),
+    }
+    .map_err(input)?;
+    spec.swimmer.validate_with(&spec).map_err(input)?;
+    Ok(spec)
+}
+
+fn dispatch(cli: Cli) -> Result<(), Failure> {
+    match cli.command {
+        Command::Static(a) => cmd_static(a),
+        Command::Run(a) => cmd_run(a),
+        Command::Modal(a) => cmd_modal(a),
+        Command::Bench(a) => cmd_bench(a),
+    }
+}
+
+fn finite_arg(name: &str, v: f64) -> Result<(), Failure> {
+    if v.is_finite() {
+        Ok(())
+    } else {
+        Err(input(anyhow::anyhow!(
+            "--{name}: must be a finite number, got {v}"
+        )))
+    }
+}
+
+fn cmd_static(a: StaticArgs) -> Result<(), Failure> {
+    finite_arg("tip-load", a.tip_load)?;
+    if let Some(r) = a.moment_radius {
+        finite_arg("moment-radius", r)?;
+        if r == 0.0 {
+            return Err(input(anyhow::anyhow!(
+                "--moment-radius: must be non-zero, got 0"
+            )));
+        }
+    }
+    if !(a.tolerance > 0.0 && a.tolerance.is_finite()) {
+        return Err(input(anyhow::anyhow!(
+            "--tolerance: must be > 0, got {}",
+            a.tolerance
+        )));
+    }
+    let spec = load_spec(&a.spec)?;
+    let mut plate = Plate::from_spec(&spec).map_err(classify)?;
+    let result = statics::solve(
+        &mut plate,
+        a.tip_load,
+        a.moment_radius,
+        a.tolerance,
+        a.max_iterations,
+    )
+    .map_err(classify)?;
+    write_dir(&a.out, |dir| {
+        std::fs::write(dir.join("nodes.csv"), nodes_csv(&plate))?;
+        std::fs::write(dir.join("centreline.csv"), centreline_csv(&plate))?;
+        let summary = serde_json::json!({
+            "tip_deflection_over_length": result.tip_deflection_over_length,
+            "tip_deflection_over_free_length": result.tip_deflection_over_free_length,
+            "iterations": result.iterations,
+            "residual": result.residual,
+            "tolerance": result.tolerance,
+            "tip_load": result.tip_load,
+            "alpha": a.tip_load,
+            "moment": result.moment,
+            "moment_radius_over_free_length": a.moment_radius,
+            "mean_rigidity": result.mean_rigidity,
+            "free_length": result.free_length,
+            "nodes": plate.lattice().len(),
+            "spec": spec,
+        });
+        std::fs::write(
+            dir.join("summary.json"),
+            serde_json::to_string_pretty(&summary)?,
+        )?;
+        Ok(())
+    })
+    .map_err(runtime)?;
+    println!(
+        "tip deflection / L = {:.6} after {} substeps (residual {:.2e})",
+        result.tip_deflection_over_length, result.iterations, result.residual
+    );
+    Ok(())
+}
+
+fn cmd_run(a: RunArgs) -> Result<(), Failure> {
+    let spec = load_spec(&a.spec)?;
+    let mut plate = Plate::from_spec(&spec).map_err(classify)?;
+    let n = plate.lattice().len();
+    let series = if a.loads == "zero" {
+        LoadSeries::zero(n)
+    } else {
+        let text = std::fs::read_to_string(&a.loads)
+            .with_context(|| format!("{}: cannot read loads file", a.loads))
+            .map_err(input)?;
+        LoadSeries::parse(&text, &a.loads, n).map_err(classify)?
+    };
+    let every = spec.run.output_interval;
+    let mut ts = String::from(
+        "step,time,le_fx,le_fy,le_fz,le_power,moment_power,le_z,te_x,te_z,te_angle,com_x,com_y,com_z,ext_fx,ext_fy,ext_fz,ext_mx,ext_my,ext_mz\n",
+    );
+    let mut frame = usize::MAX;
+    let row = |ts: &mut String, step: u64, p: &Plate| {
+        let s = diagnostics::sample(p);
+        let _ = writeln!(
+            ts,
+            "{step},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
+            s.time,
+            s.le_force[0],
+            s.le_force[1],
+            s.le_force[2],
+            s.le_power,
+            s.moment_power,
+            s.le_z,
+            s.te[0],
+            s.te[1],
+            s.te_angle,
+            s.com[0],
+            s.com[1],
+            s.com[2],
+            s.ext_force[0],
+            s.ext_force[1],
+            s.ext_force[2],
+            s.ext_moment[0],
+            s.ext_moment[1],
+            s.ext_moment[2]
+        );
+    };
+    row(&mut ts, 0, &plate);
+    let zero = vec![[0.0; 3]; n];
+    for step in 0..a.steps {
+        let k = series.frame_at(step);
+        let want = k.unwrap_or(usize::MAX - 1);
+        if want != frame {
+            frame = want;
+            plate
+                .set_external_nodal_forces(k.map(|k| &series.frames[k][..]).unwrap_or(&zero))
+                .map_err(classify)?;
+        }
+        plate.step_fluid_step();
+        if let Some(v) = plate
+            .positions()
+            .iter()
+            .position(|p| !p.iter().all(|c| c.is_finite()))
+        {
+            return Err(runtime(SolidError::Unstable {
+                substep: plate.state().substep,
+                node: v,
+            }));
+        }
+        if (step + 1) % every == 0 || step + 1 == a.steps {
+            row(&mut ts, step + 1, &plate);
+        }
+    }
+    write_dir(&a.out, |dir| {
+        std::fs::write(dir.join("timeseries.csv"), &ts)?;
+        std::fs::write(dir.join("nodes.csv"), nodes_csv(&plate))?;
+        std::fs::write(dir.join("centreline.csv"), centreline_csv(&plate))?;
+        std::fs::write(
+            dir.join("state.json"),
+            serde_json::to_string(plate.state())?,
+        )?;
+        let summary = serde_json::json!({ "steps": a.steps, "nodes": n, "spec": spec });
+        std::fs::write(
+            dir.join("summary.json"),
+            serde_json::to_string_pretty(&summary)?,
+        )?;
+        Ok(())
+    })
+    .map_err(runtime)?;
+    println!(
+        "ran {} fluid steps ({} substeps) into {}",
+        a.steps,
+        plate.state().substep,
+        a.out.display()
+    );
+    Ok(())
+}
+
+fn cmd_modal(a: ModalArgs) -> Result<(), Failure> {
+    if a.count == 0 {
+        return Err(input(anyhow::anyhow!("--count: must be >= 1, got 0")));
+    }
+    let spec = load_spec(&a.spec)?;
+    let plate = Plate::from_spec(&spec).map_err(classify)?;
+    let modes = modal::bending_modes(plate.lattice(), a.count);
+    let omega1_f = spec.actuation.omega();
+    if a.json {
+        let out = serde_json::json!({
+            "omega": modes.omega,
+            "method": "linearised out-of-plane stiffness and lumped masses, clamped prescribed nodes",
+            "units": "rad per fluid step (lattice units)",
+            "nodes": plate.lattice().len(),
+            "free_length": plate.lattice().free_length(),
+            "width": plate.lattice().width_leading,
+            "lattice_rigidity": plate.constants().lattice_rigidity,
+            "driving_omega": omega1_f,
+        });
+        println!("{}", serde_json::to_string_pretty(&out).map_err(runtime)?);
+    } else {
+        for (k, w) in modes.omega.iter().enumerate() {
+            println!(
+                "omega_{} = {w:.6e} rad/step (period {:.1} steps)",
+                k + 1,
+                2.0 * std::f64::consts::PI / w
+            );
+        }
+    }
+    Ok(())
+}
+
+fn cmd_bench(a: BenchArgs) -> Result<(), Failure> {
+    let spec = load_spec(&a.spec)?;
+    let mut fine_set = a.spec.set.clone();
+    fine_set.push(format!(
+        "swimmer.node_spacing={}",
+        spec.swimmer.node_spacing / 2.0
+    ));
+    let fine = match &a.spec.spec {
+        Some(p) => Spec::load(p, &fine_set),
+        None => Spec::from_overrides(&fine_set),
+    }
+    .map_err(input)?;
+    let mut results = Vec::new();
+    for (name, s) in [("spec", &spec), ("4x_finer", &fine)] {
+        let mut plate = Plate::from_spec(s).map_err(classify)?;
+        for _ in 0..a.substeps / 10 {
+            plate.substep();
+        }
+        let t0 = Instant::now();
+        for _ in 0..a.substeps {
+            plate.substep();
+        }
+        let secs = t0.elapsed().as_secs_f64();
+        results.push(serde_json::json!({
+            "lattice": name,
+            "nodes": plate.lattice().len(),
+            "links": plate.lattice().links.len(),
+            "bending_units": plate.lattice().bends.len(),
+            "substeps": a.substeps,
+            "seconds_per_substep": secs / a.substeps as f64,
+            "nanoseconds_per_node_substep": 1e9 * secs / (a.substeps as f64 * plate.lattice().len() as f64),
+        }));
+    }
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&results).map_err(runtime)?
+    );
+    Ok(())
+}
+
+/// Writes a directory atomically: `fill` writes into a fresh temporary sibling, which then
+/// replaces `out` (an existing `out` is moved aside first and removed after).
+pub fn write_dir(out: &Path, fill: impl FnOnce(&Path) -> anyhow::Result<()>) -> anyhow::Result<()> {
+    let parent = out
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(parent)
+        .with_context(|| format!("{}: cannot create", parent.display()))?;
+    let name = out
+        .file_name()
+        .with_context(|| format!("{}: not a directory name", out.display()))?
+        .to_string_lossy()
+        .to_string();
+    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir(&tmp).with_context(|| format!("{}: cannot create", tmp.display()))?;
+    if let Err(e) = fill(&tmp) {
+        let _ = std::fs::remove_dir_all(&tmp);
+        return Err(e);
+    }
+    let old = parent.join(format!(".{name}.old-{}", std::process::id()));
+    let had_old = out.exists();
+    if had_old {
+        std::fs::rename(out, &old).with_context(|| format!("{}: cannot replace", out.display()))?;
+    }
+    std::fs::rename(&tmp, out).with_context(|| format!("{}: cannot write", out.display()))?;
+    if had_old {
+        let _ = std::fs::remove_dir_all(&old);
+    }
+    Ok(())
+}
+
+/// `id,x0,y0,z0,x,y,z` for every node.
+pub fn nodes_csv(plate: &Plate) -> String {
+    let mut s = String::from("id,x0,y0,z0,x,y,z\n");
+    for (v, (r0, r)) in plate
+        .lattice()
+        .rest
+        .iter()
+        .zip(plate.positions())
+        .enumerate()
+    {
+        let _ = writeln!(
+            s,
+            "{v},{},{},{},{},{},{}",
+            r0[0], r0[1], r0[2], r[0], r[1], r[2]
+        );
+    }
+    s
+}
+
+/// `node,x0,x,z,curvature,moment` along the centre line.
+pub fn centreline_csv(plate: &Plate) -> String {
+    let mut s = String::from("node,x0,x,z,curvature,moment\n");
+    for p in diagnostics::centreline(plate) {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{},{}",
+            p.node, p.x0, p.x, p.z, p.curvature, p.moment
+        );
+    }
+    s
+}
