@@ -239,9 +239,24 @@ impl Plate {
         self.config.damping = c;
     }
 
-    /// Releases the leading edge: no node is prescribed (free-flight tests).
+    /// Releases the leading edge: no node is prescribed and the bending units that reach the
+    /// (massless) ghost column are dropped, so the plate is a free body (free-flight tests).
     pub fn release_leading_edge(&mut self) {
         self.config.constrained = false;
+        let l = &mut self.lattice;
+        let keep: Vec<bool> = l
+            .bends
+            .iter()
+            .map(|u| u.iter().all(|&v| l.plate_node[v as usize]))
+            .collect();
+        let mut k = keep.iter();
+        l.bends.retain(|_| *k.next().expect("one flag per unit"));
+        let mut k = keep.iter();
+        l.bend_k.retain(|_| *k.next().expect("one flag per unit"));
+        let mut k = keep.iter();
+        l.bend_along_x
+            .retain(|_| *k.next().expect("one flag per unit"));
+        self.set_active_length(self.config.active_length);
         self.refresh_acceleration();
     }
 

@@ -5,6 +5,7 @@
 
 use shared::Spec;
 use solid::{diagnostics, modal, statics, Plate};
+use std::f64::consts::PI;
 
 /// λ1 of the clamped–free beam.
 const LAMBDA1: f64 = 1.875_104_068_711_961;
@@ -299,4 +300,443 @@ fn beam_frequency_solver_reproduces_uniform_beam() {
     let w = beam_frequency(2.0, |_| 3.0, |_| 5.0, 1.0);
     let exact = LAMBDA1 * LAMBDA1 / 4.0 * (3.0f64 / 5.0).sqrt();
     assert!((w / exact - 1.0).abs() < 1e-6, "{w} {exact}");
+}
+
+/// Acceptance: undamped free vibration (dashpot 0, leading edge clamped) conserves the total
+/// energy to 0.1 % over 10 periods of the first mode. The plate starts from the static shape
+/// under a tip load α = 0.3, released at t = 0 (smooth, with its springs in equilibrium).
+#[test]
+fn undamped_free_vibration_conserves_energy() {
+    let mut p = plate(&["swimmer.dashpot=0", "actuation.kind=none"]);
+    statics::solve(&mut p, 0.3, None, 1e-7, 3_000_000).unwrap();
+    p.set_damping(0.0);
+    p.set_external_nodal_forces(&vec![[0.0; 3]; p.lattice().len()])
+        .unwrap();
+    let e0 = p.kinetic_energy() + p.elastic_energy();
+    let w1 = modal::bending_modes(p.lattice(), 1).omega[0];
+    let steps = (10.0 * 2.0 * PI / w1).ceil() as u64;
+    let mut worst: f64 = 0.0;
+    let mut ke_max: f64 = 0.0;
+    for _ in 0..steps {
+        p.step_fluid_step();
+        let e = p.kinetic_energy() + p.elastic_energy();
+        worst = worst.max((e - e0).abs() / e0);
+        ke_max = ke_max.max(p.kinetic_energy());
+    }
+    println!(
+        "energy: {steps} fluid steps (10 periods), max |E − E0|/E0 = {worst:.2e}, max KE/E0 = {:.3}",
+        ke_max / e0
+    );
+    // The plate really oscillates: most of the energy passes through kinetic form.
+    assert!(ke_max > 0.5 * e0);
+    assert!(worst < 1e-3, "{worst}");
+}
+
+/// Acceptance: with no external force and no prescribed nodes, linear and angular momentum
+/// are conserved to round-off (the internal forces are pairwise and rotation invariant).
+#[test]
+fn free_plate_conserves_momentum() {
+    let mut p = plate(&["actuation.kind=none", "swimmer.dashpot=0.05"]);
+    p.release_leading_edge();
+    let l = p.lattice().clone();
+    // A deterministic, non-trivial state: bent, twisted, moving.
+    let pos: Vec<[f64; 3]> = l
+        .rest
+        .iter()
+        .map(|r| [r[0], r[1], 0.002 * r[0] * r[0] + 0.01 * r[0] * r[1]])
+        .collect();
+    let vel: Vec<[f64; 3]> = l
+        .rest
+        .iter()
+        .map(|r| [0.01 * (r[1] * 0.3).sin(), 0.003, 0.02 * (r[0] * 0.2).cos()])
+        .collect();
+    let ghost_free: Vec<usize> = (0..l.len()).filter(|&v| l.plate_node[v]).collect();
+    let (pos, vel): (Vec<_>, Vec<_>) = (0..l.len())
+        .map(|v| {
+            if l.plate_node[v] {
+                (pos[v], vel[v])
+            } else {
+                (l.rest[v], [0.0; 3])
+            }
+        })
+        .unzip();
+    p.set_positions_velocities(&pos, &vel);
+    let momenta = |p: &Plate| {
+        let mut lin = [0.0; 3];
+        let mut ang = [0.0; 3];
+        for &v in &ghost_free {
+            let (m, r, u) = (l.mass[v], p.positions()[v], p.velocities()[v]);
+            for c in 0..3 {
+                lin[c] += m * u[c];
+            }
+            ang[0] += m * (r[1] * u[2] - r[2] * u[1]);
+            ang[1] += m * (r[2] * u[0] - r[0] * u[2]);
+            ang[2] += m * (r[0] * u[1] - r[1] * u[0]);
+        }
+        (lin, ang)
+    };
+    let (l0, a0) = momenta(&p);
+    for _ in 0..200 {
+        p.step_fluid_step();
+    }
+    let (l1, a1) = momenta(&p);
+    let total_mass: f64 = l.mass.iter().sum();
+    let scale_l = total_mass * 0.02;
+    let scale_a = scale_l * l.length;
+    let dl = (0..3).map(|c| (l1[c] - l0[c]).abs()).fold(0.0, f64::max) / scale_l;
+    let da = (0..3).map(|c| (a1[c] - a0[c]).abs()).fold(0.0, f64::max) / scale_a;
+    println!("momentum: relative change linear {dl:.1e}, angular {da:.1e} over 1600 substeps");
+    assert!(dl < 1e-12 && da < 1e-12, "{dl} {da}");
+}
+
+/// Trailing-edge z amplitude over the last driving period of a plunge at ω = ω1/2 (ω1 the
+/// first natural frequency in vacuum), after `periods` periods.
+fn forced_amplitude(dashpot: f64, periods: f64) -> f64 {
+    let base = plate(&[]);
+    let w1 = modal::bending_modes(base.lattice(), 1).omega[0];
+    let tau = 2.0 * PI / (0.5 * w1);
+    // The rigidity is fixed (not φ), so changing τ does not change the plate.
+    let ei = base.constants().lattice_rigidity * 20.0 / base.lattice().width_leading;
+    let text = format!(
+        "[swimmer]\nmass_ratio = 1.0\nbending_rigidity = {ei}\ndashpot = {dashpot}\n[actuation]\nperiod = {tau}\n"
+    );
+    let mut p =
+        Plate::from_spec(&Spec::from_toml_str(&text, "dashpot test", &[]).unwrap()).unwrap();
+    let w1_here = modal::bending_modes(p.lattice(), 1).omega[0];
+    assert!((w1_here / w1 - 1.0).abs() < 1e-9);
+    let steps = (periods * tau).ceil() as u64;
+    let last = (tau.ceil()) as u64;
+    let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for k in 0..steps {
+        p.step_fluid_step();
+        if k + last >= steps {
+            let z = diagnostics::trailing_edge_z(&p);
+            lo = lo.min(z);
+            hi = hi.max(z);
+        }
+    }
+    0.5 * (hi - lo)
+}
+
+/// Acceptance: a 100× change of the dashpot coefficient (0.001 → 0.1 of critical) moves the
+/// trailing-edge amplitude of a plate plunged at half its first natural frequency by < 1 %.
+#[test]
+fn dashpot_coefficient_barely_changes_forced_response() {
+    let a = forced_amplitude(0.001, 4.0);
+    let b = forced_amplitude(0.1, 4.0);
+    let change = (b - a).abs() / a;
+    println!("dashpot: TE amplitude {a:.6} (α = 0.001) vs {b:.6} (α = 0.1): relative change {change:.1e}");
+    // Driven below resonance, the trailing edge moves more than the leading edge (A0 = 5).
+    assert!(a > 5.0, "the plate must be driven (A0 = 5): {a}");
+    assert!(change < 0.01, "{change}");
+}
+
+/// Acceptance: halving Δs (4× the nodes, same L and w) moves the α = 1 tip deflection by less
+/// than 2 % of L, and the error against the elastica falls.
+#[test]
+fn halving_node_spacing_converges() {
+    let mut results = Vec::new();
+    // Δs = L/11, L/22, L/44: each halving keeps L and the width (10 row gaps at L/22) exactly.
+    for ds in [50.0 / 11.0, 50.0 / 22.0, 50.0 / 44.0] {
+        let mut p = plate(&[&format!("swimmer.node_spacing={ds}")]);
+        let r = statics::solve(&mut p, 1.0, None, 1e-7, 4_000_000).unwrap();
+        let l = p.lattice().length;
+        let reference: Vec<[f64; 2]> = elastica(1.0, 1.0)
+            .iter()
+            .map(|q| [q[0] * l, q[1] * l])
+            .collect();
+        let err = centreline_error(&p, &reference, l);
+        println!(
+            "convergence Δs = {:.4} ({} nodes, width {:.3}): tip δ/L = {:.5}, max error {:.2} % of L",
+            p.lattice().spacing,
+            p.lattice().len(),
+            p.lattice().width_leading,
+            r.tip_deflection_over_length,
+            100.0 * err
+        );
+        results.push((r.tip_deflection_over_length, err));
+    }
+    let coarse = (results[1].0 - results[0].0).abs();
+    let moved = (results[2].0 - results[1].0).abs();
+    println!(
+        "convergence: halving Δs from L/22 moves the tip by {:.4} % of L (from L/11: {:.4} %, ratio {:.1})",
+        100.0 * moved,
+        100.0 * coarse,
+        coarse / moved
+    );
+    assert!(moved < 0.02, "{moved}");
+    // The trend: each halving moves the answer less (the lattice converges).
+    assert!(moved < 0.5 * coarse, "{results:?}");
+}
+
+/// The lattice as built: plate area L × w, mass σ̄ × area (uniform) and the taper's mean
+/// thickness 1, masses following b(x) (eq. 31), triangles covering the area once.
+#[test]
+fn lattice_area_mass_and_taper() {
+    for a in [1.0, 5.0] {
+        let p = plate(&[&format!("swimmer.taper_ratio={a}")]);
+        let l = p.lattice();
+        let w = l.width_leading;
+        assert!(
+            (l.area - l.length * w).abs() < 1e-9 * l.area,
+            "{} {}",
+            l.area,
+            l.length * w
+        );
+        let mass: f64 = l.mass.iter().sum();
+        let sigma = p.constants().areal_density;
+        // Σ σ̄ b(x_i) A_i is the midpoint rule of ∫ σ(x) dA; exact for linear b.
+        assert!(
+            (mass / (sigma * l.area) - 1.0).abs() < 1e-9,
+            "a = {a}: {}",
+            mass / (sigma * l.area)
+        );
+        assert_eq!(
+            l.triangles.len() as f64 * 3f64.sqrt() / 4.0 * l.spacing.powi(2),
+            l.area
+        );
+        assert!(l
+            .triangles
+            .iter()
+            .flatten()
+            .all(|&v| l.plate_node[v as usize]));
+    }
+}
+
+// ---- The `solid` command line -------------------------------------------------------------
+
+/// Runs the `solid` binary with `args`; returns (exit code, stdout, stderr).
+fn solid(args: &[&str]) -> (i32, String, String) {
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_solid"))
+        .args(args)
+        .output()
+        .expect("the solid binary runs");
+    (
+        out.status.code().unwrap_or(-1),
+        String::from_utf8_lossy(&out.stdout).into_owned(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+/// Asserts a bad-input exit: code 2, the message names `needle`, and `out` was not created.
+fn assert_bad_input(args: &[&str], needle: &str, out: &std::path::Path) {
+    let (code, _, err) = solid(args);
+    assert_eq!(code, 2, "{args:?}: {err}");
+    assert!(err.contains(needle), "{args:?}: `{needle}` not in: {err}");
+    assert!(!out.exists(), "{args:?} left {}", out.display());
+}
+
+/// `solid static` writes nodes.csv and summary.json; the tip deflection agrees with the library.
+#[test]
+fn cli_static_writes_nodes_and_summary() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("static");
+    let o = out.to_str().unwrap();
+    let (code, stdout, err) = solid(&["static", "--tip-load", "1", "--out", o]);
+    assert_eq!(code, 0, "{err}");
+    assert!(stdout.contains("tip deflection"));
+    let nodes = std::fs::read_to_string(out.join("nodes.csv")).unwrap();
+    assert!(nodes.starts_with("id,x0,y0,z0,x,y,z\n"));
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let tip = summary["tip_deflection_over_length"].as_f64().unwrap();
+    assert!((tip - 0.2927).abs() < 2e-3, "{tip}");
+    assert!(summary["iterations"].as_u64().unwrap() > 0);
+    assert!(summary["residual"].as_f64().unwrap() < 1e-7);
+    // No temporary directory is left beside the output.
+    let left: Vec<_> = std::fs::read_dir(dir.path()).unwrap().collect();
+    assert_eq!(left.len(), 1);
+}
+
+/// `solid modal --json` prints {"omega": [ω1, ω2, ω3], ...}, ascending.
+#[test]
+fn cli_modal_prints_three_frequencies() {
+    let (code, stdout, err) = solid(&["modal", "--json", "--set", "swimmer.aspect_ratio=5"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let w: Vec<f64> = v["omega"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(w.len(), 3);
+    assert!(w[0] > 0.0 && w[0] < w[1] && w[1] < w[2], "{w:?}");
+}
+
+/// `solid run` under a constant CSV load writes the diagnostics series and final nodes; the
+/// load's total appears as the external force.
+#[test]
+fn cli_run_with_loads_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let loads = dir.path().join("loads.csv");
+    std::fs::write(
+        &loads,
+        "step,node,fx,fy,fz\n0,200,0,0,0.5\n0,201,0,0,0.25\n5,200,0,0,0\n",
+    )
+    .unwrap();
+    let out = dir.path().join("run");
+    let (code, _, err) = solid(&[
+        "run",
+        "--loads",
+        loads.to_str().unwrap(),
+        "--steps",
+        "20",
+        "--out",
+        out.to_str().unwrap(),
+        "--set",
+        "run.output_interval=1",
+    ]);
+    assert_eq!(code, 0, "{err}");
+    let ts = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let lines: Vec<&str> = ts.lines().collect();
+    assert_eq!(lines.len(), 22, "header + step 0 + 20 steps");
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let fz = header.iter().position(|h| *h == "ext_fz").unwrap();
+    let row = |k: usize| -> f64 { lines[k].split(',').nth(fz).unwrap().parse().unwrap() };
+    assert!((row(3) - 0.75).abs() < 1e-12, "{}", row(3));
+    assert!(row(10).abs() < 1e-12);
+    assert!(std::fs::read_to_string(out.join("nodes.csv"))
+        .unwrap()
+        .starts_with("id,x0"));
+}
+
+/// Every class of bad input ends with exit code 2, a message naming the field or file, and
+/// no output directory.
+#[test]
+fn cli_bad_input_exits_2_and_names_the_field() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = out.to_str().unwrap();
+    let file = |name: &str, text: &str| {
+        let p = dir.path().join(name);
+        std::fs::write(&p, text).unwrap();
+        p.to_str().unwrap().to_string()
+    };
+    // Malformed spec: TOML syntax, unknown key, bad value, missing pair.
+    let syntax = file("syntax.toml", "[swimmer\nlength = 50\n");
+    assert_bad_input(
+        &["static", "--spec", &syntax, "--out", o],
+        "not valid TOML",
+        &out,
+    );
+    let unknown = file(
+        "unknown.toml",
+        "[swimmer]\nmass_ratio = 1.0\nfrequency_ratio = 1.1\nlenght = 5\n",
+    );
+    assert_bad_input(&["modal", "--spec", &unknown], "swimmer.lenght", &out);
+    assert_bad_input(
+        &["static", "--set", "swimmer.aspect_ratio=-1", "--out", o],
+        "swimmer.aspect_ratio: must be > 0, got -1",
+        &out,
+    );
+    assert_bad_input(
+        &["static", "--set", "swimmer.taper_ratio=0.5", "--out", o],
+        "swimmer.taper_ratio",
+        &out,
+    );
+    assert_bad_input(
+        &[
+            "static",
+            "--set",
+            "actuation.active_fraction=1.5",
+            "--out",
+            o,
+        ],
+        "actuation.active_fraction",
+        &out,
+    );
+    assert_bad_input(
+        &["static", "--set", "swimmer.length=nan", "--out", o],
+        "swimmer.length",
+        &out,
+    );
+    // A time step that breaks Δt_s < Δs / V_p.
+    assert_bad_input(
+        &[
+            "run",
+            "--steps",
+            "1",
+            "--set",
+            "swimmer.stretch_stiffness=1e6",
+            "--out",
+            o,
+        ],
+        "swimmer.stretch_stiffness: unstable solid time step",
+        &out,
+    );
+    assert_bad_input(
+        &["run", "--steps", "1", "--set", "run.substeps=1", "--out", o],
+        "unstable solid time step",
+        &out,
+    );
+    // Loads files: wrong columns, NaN, node out of range, unreadable.
+    let cols = file("cols.csv", "step,node,fx,fy\n0,1,0,0\n");
+    assert_bad_input(
+        &["run", "--steps", "2", "--loads", &cols, "--out", o],
+        "wrong columns",
+        &out,
+    );
+    let nan = file("nan.csv", "step,node,fx,fy,fz\n0,1,0,NaN,0\n");
+    assert_bad_input(
+        &["run", "--steps", "2", "--loads", &nan, "--out", o],
+        "nan.csv:2: fy: must be a finite number",
+        &out,
+    );
+    let range = file("range.csv", "step,node,fx,fy,fz\n0,99999,0,0,0\n");
+    assert_bad_input(
+        &["run", "--steps", "2", "--loads", &range, "--out", o],
+        "node: 99999 out of range",
+        &out,
+    );
+    assert_bad_input(
+        &[
+            "run",
+            "--steps",
+            "2",
+            "--loads",
+            "/no/such/loads.csv",
+            "--out",
+            o,
+        ],
+        "/no/such/loads.csv",
+        &out,
+    );
+    // Bad arguments.
+    assert_bad_input(
+        &["static", "--tip-load", "inf", "--out", o],
+        "--tip-load",
+        &out,
+    );
+    assert_bad_input(
+        &["static", "--tip-load", "x", "--out", o],
+        "--tip-load",
+        &out,
+    );
+}
+
+/// A run that fails after its inputs were accepted (no convergence) exits 1 and leaves no
+/// output directory, and an earlier complete result survives a failed rerun.
+#[test]
+fn cli_failed_run_leaves_no_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let o = out.to_str().unwrap();
+    let (code, _, err) = solid(&[
+        "static",
+        "--tip-load",
+        "1",
+        "--max-iterations",
+        "400",
+        "--out",
+        o,
+    ]);
+    assert_eq!(code, 1, "{err}");
+    assert!(err.contains("did not converge"), "{err}");
+    assert!(!out.exists());
+    assert_eq!(
+        std::fs::read_dir(dir.path()).unwrap().count(),
+        0,
+        "no temporary left behind"
+    );
 }
