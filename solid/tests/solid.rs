@@ -862,7 +862,7 @@ fn plunge_rotate_moves_the_leading_edge_rigidly() {
     let (work, de) = work_and_energy(&mut p, 8 * 300);
     let l = p.lattice().clone();
     let t = p.time();
-    let alpha = 0.7853981633974483 * (2.0 * PI / 2000.0 * t + 0.5235987755982988).cos();
+    let alpha = std::f64::consts::FRAC_PI_4 * (2.0 * PI / 2000.0 * t + PI / 6.0).cos();
     let plunge = 5.0 * (2.0 * PI / 2000.0 * t).cos();
     for v in 0..l.len() {
         if !l.prescribed[v] {
