@@ -1,1 +1,17 @@
-//! The `coordinator` crate (see DESIGN in README.md for what it owns).
+//! The co-simulation coordinator: the master algorithm over the FMI-like slave trait
+//! ([`master`]), the transports that reach slaves in threads or other processes
+//! ([`transport`]), launching and supervising slave executables ([`supervise`]), checkpoints
+//! ([`checkpoint`]), recording ([`record`]), progress display ([`progress`]), and the run
+//! orchestration behind the `coordinator` command ([`app`], [`cli`]). [`testing`] holds the
+//! test-double slaves used by the system tests (not physics).
+
+pub mod app;
+pub mod checkpoint;
+pub mod cli;
+pub mod master;
+pub mod progress;
+pub mod record;
+pub mod supervise;
+pub mod swimmer;
+pub mod testing;
+pub mod transport;

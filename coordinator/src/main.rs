@@ -1,5 +1,4 @@
 //! The `coordinator` executable: a thin command line over the `coordinator` library.
 fn main() {
-    eprintln!("coordinator: not yet implemented");
-    std::process::exit(2);
+    std::process::exit(coordinator::cli::main_with_args(std::env::args_os()));
 }

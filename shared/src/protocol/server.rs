@@ -106,6 +106,8 @@ where
     S: Slave,
     F: FnOnce(&Spec) -> Result<S, SlaveError>,
 {
+    // iceoryx2 warns that it runs without a config file; only errors matter here.
+    set_log_level_from_env_or(LogLevel::Error);
     let names = ServiceNames::from_prefix(&options.prefix);
     let parent = std::os::unix::process::parent_id();
     let node_name =

@@ -1,0 +1,311 @@
+//! One run from a validated spec to a published output directory: choose and start the
+//! slaves (child processes over iceoryx2, or test doubles in threads), drive the master
+//! loop, record, checkpoint on schedule or on SIGINT, and on any fault stop both slaves,
+//! reap them and clean iceoryx2's dead-node resources before reporting.
+
+use crate::checkpoint::{Checkpoint, CheckpointError, CHECKPOINT_FORMAT};
+use crate::master::{Master, MasterError};
+use crate::progress::Progress;
+use crate::record::outdir::OutputDir;
+use crate::record::{self, Recorder};
+use crate::supervise::SlaveCommand;
+use crate::testing::{TestFluid, TestSolid};
+use crate::transport::{IpcSession, SlaveLink, ThreadSlave};
+use serde::{Deserialize, Serialize};
+use shared::protocol::diag;
+use shared::slave::{Role, SlaveError};
+use shared::Spec;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+/// Where the slaves come from.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Slaves {
+    /// Child processes speaking the iceoryx2 protocol.
+    Processes {
+        /// The fluid executable.
+        fluid: SlaveCommand,
+        /// The solid executable.
+        solid: SlaveCommand,
+    },
+    /// The test doubles of [`crate::testing`], each in a thread of this process.
+    InProcessTestDoubles,
+}
+
+/// How to launch and supervise a run (stored in checkpoints, so `resume` repeats it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LaunchPlan {
+    /// The slaves.
+    pub slaves: Slaves,
+    /// Seconds a slave may take to answer one request before it counts as hung.
+    pub timeout_s: f64,
+    /// Checkpoint every this many periods (none if `None`).
+    pub checkpoint_every: Option<f64>,
+}
+
+/// A run to execute.
+pub struct RunRequest {
+    /// The validated spec.
+    pub spec: Spec,
+    /// Output directory (must not exist).
+    pub out: PathBuf,
+    /// Slaves and supervision.
+    pub plan: LaunchPlan,
+    /// Unique id in service names.
+    pub run_id: String,
+    /// Continue from this checkpoint.
+    pub resume: Option<Checkpoint>,
+    /// No progress output.
+    pub quiet: bool,
+}
+
+/// How a run ended without error.
+#[derive(Debug)]
+pub enum Outcome {
+    /// All steps done; results published in `dir`.
+    Finished {
+        /// The output directory.
+        dir: PathBuf,
+        /// The summary that was written.
+        summary: serde_json::Value,
+    },
+    /// Stopped by SIGINT/SIGTERM after writing a checkpoint.
+    Interrupted {
+        /// The checkpoint.
+        checkpoint: PathBuf,
+        /// Steps done.
+        step: u64,
+    },
+}
+
+/// Why a run failed.
+#[derive(Debug, thiserror::Error)]
+pub enum AppError {
+    /// The request cannot be run as given.
+    #[error("{0}")]
+    BadInput(String),
+    /// The coupled run failed.
+    #[error(transparent)]
+    Master(#[from] MasterError),
+    /// Writing results or checkpoints failed.
+    #[error("{0}")]
+    Output(String),
+    /// A checkpoint failed.
+    #[error(transparent)]
+    Checkpoint(#[from] CheckpointError),
+}
+
+impl AppError {
+    /// 2 for bad input, 1 for faults while running.
+    pub fn exit_code(&self) -> i32 {
+        match self {
+            AppError::BadInput(_) => 2,
+            AppError::Master(m) if m.is_bad_input() => 2,
+            _ => 1,
+        }
+    }
+}
+
+fn launch_error(role: Role, phase: &'static str, source: SlaveError) -> AppError {
+    AppError::Master(MasterError::Slave {
+        role,
+        phase,
+        step: None,
+        source,
+    })
+}
+
+/// Runs `req` to the end, to an interruption (`stop` set) or to a fault.
+pub fn execute(req: RunRequest, stop: &AtomicBool) -> Result<Outcome, AppError> {
+    let out = OutputDir::new(&req.out);
+    if out.target.exists() {
+        return Err(AppError::BadInput(format!(
+            "{}: already exists; choose another --out or remove it",
+            out.target.display()
+        )));
+    }
+    if req.resume.is_none() && out.work.exists() {
+        return Err(AppError::BadInput(format!(
+            "{} exists (an interrupted run?): continue it with `coordinator resume {}` or remove it",
+            out.work.display(),
+            out.target.display()
+        )));
+    }
+    let timeout = Duration::from_secs_f64(req.plan.timeout_s);
+    let substeps = req.spec.run.substeps;
+    match req.plan.slaves.clone() {
+        Slaves::InProcessTestDoubles => {
+            let fluid = ThreadSlave::instantiate(
+                Role::Fluid,
+                &req.spec,
+                Box::new(|s: &Spec| Ok(TestFluid::new(s, Duration::ZERO))),
+            )
+            .map_err(|e| launch_error(Role::Fluid, "instantiate", e))?;
+            let solid = ThreadSlave::instantiate(
+                Role::Solid,
+                &req.spec,
+                Box::new(|s: &Spec| TestSolid::new(s, None, Duration::ZERO)),
+            )
+            .map_err(|e| launch_error(Role::Solid, "instantiate", e))?;
+            let mut master = Master::new(fluid, solid, substeps);
+            let result = drive(&mut master, &req, &out, "in-process", stop);
+            if result.is_err() {
+                master.abort();
+            }
+            result
+        }
+        Slaves::Processes { fluid, solid } => {
+            let session = IpcSession::new(&req.run_id)
+                .map_err(|e| AppError::Output(format!("cannot start iceoryx2: {e}")))?;
+            let result = (|| {
+                let fluid = session
+                    .launch(Role::Fluid, &fluid, &req.spec, timeout)
+                    .map_err(|e| launch_error(Role::Fluid, "instantiate", e))?;
+                let solid = session
+                    .launch(Role::Solid, &solid, &req.spec, timeout)
+                    .map_err(|e| launch_error(Role::Solid, "instantiate", e))?;
+                let mut master = Master::new(fluid, solid, substeps);
+                let result = drive(&mut master, &req, &out, "iceoryx2", stop);
+                if result.is_err() {
+                    // Stop the survivor and reap both before anything is cleaned.
+                    master.abort();
+                }
+                result
+            })();
+            // Every child is reaped by now, so iceoryx2 sees the dead ones as dead.
+            session.clean_dead_nodes();
+            result
+        }
+    }
+}
+
+fn commands_json(plan: &LaunchPlan) -> serde_json::Value {
+    match &plan.slaves {
+        Slaves::Processes { fluid, solid } => serde_json::json!({
+            "fluid": fluid.display(), "solid": solid.display()
+        }),
+        Slaves::InProcessTestDoubles => serde_json::json!({
+            "fluid": "test double (coordinator::testing::TestFluid)",
+            "solid": "test double (coordinator::testing::TestSolid)"
+        }),
+    }
+}
+
+fn drive<F: SlaveLink, S: SlaveLink>(
+    master: &mut Master<F, S>,
+    req: &RunRequest,
+    out: &OutputDir,
+    transport: &str,
+    stop: &AtomicBool,
+) -> Result<Outcome, AppError> {
+    let wall = Instant::now();
+    let spec = &req.spec;
+    let period = spec.actuation.period;
+    let mesh = master.set_up()?.clone();
+    let mut recorder = match &req.resume {
+        Some(cp) => {
+            if cp.recorder.triangles != mesh.triangles {
+                return Err(AppError::BadInput(
+                    "the checkpoint was written for another mesh than the solid defines now".into(),
+                ));
+            }
+            master.restore(&cp.master)?;
+            master.set_timing(cp.timing);
+            cp.recorder.clone()
+        }
+        None => Recorder::new(&mesh, period, spec.run.output_interval),
+    };
+    let total = (spec.run.periods * period).round() as u64;
+    let every = req
+        .plan
+        .checkpoint_every
+        .map(|p| ((p * period).round() as u64).max(1));
+    let mut progress = Progress::new(total, master.steps_done(), period, req.quiet);
+    let save = |master: &mut Master<F, S>, recorder: &Recorder| -> Result<PathBuf, AppError> {
+        let state = master.save()?;
+        out.ensure_work()
+            .map_err(|e| AppError::Output(format!("{}: {e}", out.work.display())))?;
+        let cp = Checkpoint {
+            format: CHECKPOINT_FORMAT,
+            spec_toml: spec.to_toml_string(),
+            launch: req.plan.clone(),
+            master: state,
+            recorder: recorder.clone(),
+            timing: master.timing(),
+        };
+        let path = out.checkpoint();
+        cp.write_atomic(&path)?;
+        Ok(path)
+    };
+    let u0 = spec.swimmer.length / period;
+    let mut node_updates = 0.0;
+    while master.steps_done() < total {
+        if stop.load(Ordering::SeqCst) {
+            let path = save(master, &recorder)?;
+            let step = master.steps_done();
+            progress.finish();
+            master.terminate()?;
+            return Ok(Outcome::Interrupted {
+                checkpoint: path,
+                step,
+            });
+        }
+        master.step()?;
+        let done = master.steps_done();
+        recorder.record(
+            done,
+            master.surface(),
+            master.fluid_output(),
+            master.solid_output(),
+        );
+        node_updates += master.fluid_output().diagnostics[diag::FLUID_NODE_UPDATES];
+        let back = period.round() as usize;
+        let u = if recorder.rows.len() > back {
+            let (a, b) = (
+                &recorder.rows[recorder.rows.len() - 1 - back],
+                &recorder.rows[recorder.rows.len() - 1],
+            );
+            -((b.values[8] - a.values[8]) / period - b.values[19]) / u0
+        } else {
+            f64::NAN
+        };
+        let fluid_s = master.timing().fluid_s;
+        let mlups = if fluid_s > 0.0 {
+            node_updates / fluid_s / 1e6
+        } else {
+            f64::NAN
+        };
+        progress.update(done, u, mlups);
+        if every.is_some_and(|k| done.is_multiple_of(k) && done < total) {
+            save(master, &recorder)?;
+        }
+    }
+    progress.finish();
+    master.terminate()?;
+    let timing = master.timing();
+    let summary = record::summary::build(
+        spec,
+        &recorder,
+        &timing,
+        wall.elapsed().as_secs_f64(),
+        transport,
+        commands_json(&req.plan),
+    );
+    let output = |what: &str, e: &dyn std::fmt::Display| {
+        AppError::Output(format!("{}: {what}: {e}", out.work.display()))
+    };
+    out.ensure_work().map_err(|e| output("create", &e))?;
+    record::timeseries::write(&out.work.join("timeseries.csv"), &recorder.rows)
+        .map_err(|e| output("timeseries.csv", &e))?;
+    record::mcap::write(&out.work.join("recording.mcap"), &recorder)
+        .map_err(|e| output("recording.mcap", &e))?;
+    let text = serde_json::to_string_pretty(&summary).map_err(|e| output("summary.json", &e))?;
+    std::fs::write(out.work.join("summary.json"), text + "\n")
+        .map_err(|e| output("summary.json", &e))?;
+    out.publish().map_err(|e| output("publish", &e))?;
+    Ok(Outcome::Finished {
+        dir: out.target.clone(),
+        summary,
+    })
+}

@@ -1,0 +1,248 @@
+//! The `coordinator` command line: arguments parsed raw by clap, validated into a
+//! [`RunRequest`], executed, and errors mapped to exit codes (2: bad input, 1: a fault
+//! while running, 130: interrupted after writing a checkpoint).
+
+use crate::app::{self, LaunchPlan, Outcome, RunRequest, Slaves};
+use crate::checkpoint::Checkpoint;
+use crate::record::outdir::OutputDir;
+use crate::supervise::SlaveCommand;
+use clap::{Args, Parser, Subcommand};
+use shared::slave::Role;
+use shared::Spec;
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+/// FMI-style co-simulation master for the flexswim fluid and solid slaves.
+#[derive(Debug, Parser)]
+#[command(name = "coordinator", version, about)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Run a case from SPEC (or the built-in default) into --out DIR.
+    Run(RunArgs),
+    /// Continue an interrupted run from the checkpoint in DIR.partial.
+    Resume(ResumeArgs),
+}
+
+#[derive(Debug, Args)]
+struct SlaveArgs {
+    /// The fluid executable and its arguments (default: `fluid slave` next to this binary).
+    #[arg(long, value_name = "\"PROGRAM ARGS\"")]
+    fluid_cmd: Option<String>,
+    /// The solid executable and its arguments (default: `solid slave` next to this binary).
+    #[arg(long, value_name = "\"PROGRAM ARGS\"")]
+    solid_cmd: Option<String>,
+    /// Seconds a slave may take for one request before it counts as hung.
+    #[arg(long, value_name = "SECONDS")]
+    timeout: Option<f64>,
+    /// No progress output.
+    #[arg(long)]
+    quiet: bool,
+    /// Unique id for service names (default: from the process id and time).
+    #[arg(long)]
+    run_id: Option<String>,
+}
+
+#[derive(Debug, Args)]
+struct RunArgs {
+    /// Spec file (TOML); without it the built-in default case.
+    spec: Option<PathBuf>,
+    /// Output directory (must not exist; written atomically).
+    #[arg(long, value_name = "DIR")]
+    out: PathBuf,
+    /// Override a spec key, e.g. --set run.periods=2 (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
+    /// Run the slaves in threads of this process instead of child processes.
+    #[arg(long)]
+    in_process: bool,
+    /// With --in-process: use the test-double slaves of coordinator::testing (not physics).
+    #[arg(long, requires = "in_process")]
+    test_double_slaves: bool,
+    /// Write a checkpoint every P stroke periods.
+    #[arg(long, value_name = "P")]
+    checkpoint_every: Option<f64>,
+    #[command(flatten)]
+    slaves: SlaveArgs,
+}
+
+#[derive(Debug, Args)]
+struct ResumeArgs {
+    /// The --out DIR of the interrupted run.
+    dir: PathBuf,
+    #[command(flatten)]
+    slaves: SlaveArgs,
+}
+
+/// Default seconds per request before a slave counts as hung.
+pub const DEFAULT_TIMEOUT_S: f64 = 120.0;
+
+fn bad(msg: impl std::fmt::Display) -> (i32, String) {
+    (2, msg.to_string())
+}
+
+fn run_id(args: &SlaveArgs) -> String {
+    args.run_id.clone().unwrap_or_else(|| {
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_nanos())
+            .unwrap_or(0);
+        format!("{}-{:x}", std::process::id(), nanos & 0xffff_ffff_ffff)
+    })
+}
+
+fn processes(args: &SlaveArgs, old: Option<&Slaves>) -> Result<Slaves, (i32, String)> {
+    let (old_fluid, old_solid) = match old {
+        Some(Slaves::Processes { fluid, solid }) => (Some(fluid.clone()), Some(solid.clone())),
+        _ => (None, None),
+    };
+    let pick = |role: Role, given: &Option<String>, old: Option<SlaveCommand>| match given {
+        Some(line) => SlaveCommand::parse(role, line).map_err(bad),
+        None => Ok(old.unwrap_or_else(|| SlaveCommand::default_for(role))),
+    };
+    Ok(Slaves::Processes {
+        fluid: pick(Role::Fluid, &args.fluid_cmd, old_fluid)?,
+        solid: pick(Role::Solid, &args.solid_cmd, old_solid)?,
+    })
+}
+
+fn check_timeout(t: f64) -> Result<f64, (i32, String)> {
+    if t.is_finite() && t > 0.0 {
+        Ok(t)
+    } else {
+        Err(bad(format!(
+            "--timeout: must be a positive number of seconds, got {t}"
+        )))
+    }
+}
+
+fn plan_run(args: RunArgs) -> Result<RunRequest, (i32, String)> {
+    let spec = match &args.spec {
+        Some(path) => Spec::load(path, &args.sets),
+        None => Spec::from_overrides(&args.sets),
+    }
+    .map_err(bad)?;
+    if let Some(p) = args.checkpoint_every {
+        if !(p.is_finite() && p > 0.0) {
+            return Err(bad(format!(
+                "--checkpoint-every: must be > 0 periods, got {p}"
+            )));
+        }
+    }
+    let slaves = if args.in_process {
+        if !args.test_double_slaves {
+            return Err(bad(
+                "--in-process needs the solid and fluid libraries, which are not wired into the \
+                 coordinator yet; only --in-process --test-double-slaves works for now",
+            ));
+        }
+        if args.slaves.fluid_cmd.is_some() || args.slaves.solid_cmd.is_some() {
+            return Err(bad(
+                "--in-process runs no executables: drop --fluid-cmd/--solid-cmd",
+            ));
+        }
+        Slaves::InProcessTestDoubles
+    } else {
+        processes(&args.slaves, None)?
+    };
+    Ok(RunRequest {
+        spec,
+        out: args.out,
+        plan: LaunchPlan {
+            slaves,
+            timeout_s: check_timeout(args.slaves.timeout.unwrap_or(DEFAULT_TIMEOUT_S))?,
+            checkpoint_every: args.checkpoint_every,
+        },
+        run_id: run_id(&args.slaves),
+        resume: None,
+        quiet: args.slaves.quiet,
+    })
+}
+
+fn plan_resume(args: ResumeArgs) -> Result<RunRequest, (i32, String)> {
+    let out = OutputDir::new(&args.dir);
+    let cp = Checkpoint::read(&out.checkpoint()).map_err(bad)?;
+    let spec = Spec::from_toml_str(&cp.spec_toml, "the checkpoint's spec", &[]).map_err(bad)?;
+    let mut plan = cp.launch.clone();
+    if matches!(plan.slaves, Slaves::Processes { .. }) {
+        plan.slaves = processes(&args.slaves, Some(&plan.slaves))?;
+    } else if args.slaves.fluid_cmd.is_some() || args.slaves.solid_cmd.is_some() {
+        return Err(bad(
+            "this run used in-process slaves: drop --fluid-cmd/--solid-cmd",
+        ));
+    }
+    if let Some(t) = args.slaves.timeout {
+        plan.timeout_s = check_timeout(t)?;
+    }
+    Ok(RunRequest {
+        spec,
+        out: args.dir,
+        plan,
+        run_id: run_id(&args.slaves),
+        resume: Some(cp),
+        quiet: args.slaves.quiet,
+    })
+}
+
+/// Runs the command line and returns the process exit code.
+pub fn main_with_args<I, T>(args: I) -> i32
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { 2 } else { 0 };
+        }
+    };
+    let request = match cli.command {
+        Command::Run(a) => plan_run(a),
+        Command::Resume(a) => plan_resume(a),
+    };
+    let request = match request {
+        Ok(r) => r,
+        Err((code, msg)) => {
+            eprintln!("coordinator: {msg}");
+            return code;
+        }
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
+        if let Err(e) = signal_hook::flag::register(sig, Arc::clone(&stop)) {
+            eprintln!("coordinator: cannot install the signal handler: {e}");
+            return 1;
+        }
+    }
+    match app::execute(request, &stop) {
+        Ok(Outcome::Finished { dir, summary }) => {
+            println!(
+                "{}",
+                serde_json::to_string_pretty(&serde_json::json!({
+                    "output": dir.display().to_string(),
+                    "steady": summary["steady"],
+                    "timing": summary["timing"],
+                }))
+                .unwrap_or_default()
+            );
+            0
+        }
+        Ok(Outcome::Interrupted { checkpoint, step }) => {
+            eprintln!(
+                "coordinator: interrupted after step {step}; checkpoint {}; continue with `coordinator resume DIR`",
+                checkpoint.display()
+            );
+            130
+        }
+        Err(e) => {
+            eprintln!("coordinator: error: {e}");
+            e.exit_code()
+        }
+    }
+}

@@ -1,0 +1,351 @@
+//! The master algorithm (DESIGN.md "One step"), over any two [`SlaveLink`]s:
+//!
+//! 1. set-up: the solid defines the surface mesh and its substep count, which must equal the
+//!    spec's `run.substeps` (8 by default) or the solid is refused; the fluid receives the mesh;
+//! 2. each step n: the fluid takes the surface state S_n and returns nodal forces F_n;
+//! 3. the solid takes F_n, must report exactly `substeps` substeps, and returns S_{n+1}.
+//!
+//! The master owns its buffers, so a step allocates nothing; it times each call and splits
+//! the round trip into the model's own compute time and transport.
+
+use crate::transport::SlaveLink;
+use serde::{Deserialize, Serialize};
+use shared::slave::{Role, SlaveError, StepInput, StepOutput, SurfaceMesh};
+use std::time::{Duration, Instant};
+
+/// Why the coupled run stopped.
+#[derive(Debug, thiserror::Error)]
+pub enum MasterError {
+    /// The solid does not honour the configured subcycling.
+    #[error("the solid reports {reported} substeps per fluid step{at}, but run.substeps = {configured}: refused", at = .step.map(|s| format!(" at step {s}")).unwrap_or_default())]
+    Substeps {
+        /// What the solid said.
+        reported: u32,
+        /// What the spec asks for.
+        configured: u32,
+        /// The step, if it happened while stepping.
+        step: Option<u64>,
+    },
+    /// A slave failed or could not be reached.
+    #[error("{role} failed during {phase}{at}: {source}", at = .step.map(|s| format!(" at step {s}")).unwrap_or_default())]
+    Slave {
+        /// Which side.
+        role: Role,
+        /// Which lifecycle call.
+        phase: &'static str,
+        /// The step, if stepping.
+        step: Option<u64>,
+        /// What the slave or transport said.
+        source: SlaveError,
+    },
+    /// The fluid returned something else than a set-up acknowledgement.
+    #[error("the fluid defined a mesh at set-up; only the solid may")]
+    FluidMesh,
+    /// The solid defined no mesh.
+    #[error("the solid defined no mesh at set-up")]
+    NoMesh,
+}
+
+impl MasterError {
+    /// Whether the error is the user's input (spec, model, command) rather than a fault
+    /// while running: the binary exits with code 2 for these.
+    pub fn is_bad_input(&self) -> bool {
+        match self {
+            MasterError::Substeps { .. } | MasterError::FluidMesh | MasterError::NoMesh => true,
+            MasterError::Slave { source, .. } => matches!(
+                source,
+                SlaveError::Spec(_)
+                    | SlaveError::BadInput(_)
+                    | SlaveError::BadSetUp(_)
+                    | SlaveError::Version { .. }
+            ),
+        }
+    }
+}
+
+/// Seconds spent per side, accumulated over the steps.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Timing {
+    /// The fluid's own compute time.
+    pub fluid_s: f64,
+    /// The solid's own compute time.
+    pub solid_s: f64,
+    /// Round trips minus compute: moving data between the master and the slaves.
+    pub transport_s: f64,
+    /// Steps timed.
+    pub steps: u64,
+}
+
+impl Timing {
+    fn add(&mut self, role: Role, round_trip: Duration, compute: Duration) {
+        let compute = compute.min(round_trip);
+        match role {
+            Role::Fluid => self.fluid_s += compute.as_secs_f64(),
+            Role::Solid => self.solid_s += compute.as_secs_f64(),
+        }
+        self.transport_s += (round_trip - compute).as_secs_f64();
+    }
+}
+
+/// A coupled fluid–solid pair and the state the master keeps between steps.
+pub struct Master<F: SlaveLink, S: SlaveLink> {
+    fluid: F,
+    solid: S,
+    substeps: u32,
+    mesh: Option<SurfaceMesh>,
+    surface: Vec<f64>,
+    fluid_out: StepOutput,
+    solid_out: StepOutput,
+    step: u64,
+    timing: Timing,
+}
+
+/// What the master must store to continue a run bit for bit.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+pub struct MasterState {
+    /// The next step to compute.
+    pub step: u64,
+    /// The surface state S_step.
+    pub surface: Vec<f64>,
+    /// The fluid's state blob.
+    pub fluid: Vec<u8>,
+    /// The solid's state blob.
+    pub solid: Vec<u8>,
+}
+
+impl<F: SlaveLink, S: SlaveLink> Master<F, S> {
+    /// Takes two instantiated slaves; call [`Master::set_up`] next.
+    pub fn new(fluid: F, solid: S, substeps: u32) -> Master<F, S> {
+        Master {
+            fluid,
+            solid,
+            substeps,
+            mesh: None,
+            surface: Vec::new(),
+            fluid_out: StepOutput::zeros(0),
+            solid_out: StepOutput::zeros(0),
+            step: 0,
+            timing: Timing::default(),
+        }
+    }
+
+    /// Set-up exchange (stage 1 of the module doc).
+    pub fn set_up(&mut self) -> Result<&SurfaceMesh, MasterError> {
+        let reply = self
+            .solid
+            .set_up(None)
+            .map_err(|source| MasterError::Slave {
+                role: Role::Solid,
+                phase: "set-up",
+                step: None,
+                source,
+            })?;
+        if reply.substeps != self.substeps {
+            return Err(MasterError::Substeps {
+                reported: reply.substeps,
+                configured: self.substeps,
+                step: None,
+            });
+        }
+        let mesh = reply.mesh.ok_or(MasterError::NoMesh)?;
+        mesh.check().map_err(|source| MasterError::Slave {
+            role: Role::Solid,
+            phase: "set-up",
+            step: None,
+            source,
+        })?;
+        let fluid_reply = self
+            .fluid
+            .set_up(Some(&mesh))
+            .map_err(|source| MasterError::Slave {
+                role: Role::Fluid,
+                phase: "set-up",
+                step: None,
+                source,
+            })?;
+        if fluid_reply.mesh.is_some() {
+            return Err(MasterError::FluidMesh);
+        }
+        let n = mesh.node_count();
+        self.surface = mesh.initial.clone();
+        self.fluid_out = StepOutput::zeros(3 * n);
+        self.solid_out = StepOutput::zeros(6 * n);
+        Ok(self.mesh.insert(mesh))
+    }
+
+    /// One coupled step (stages 2–3 of the module doc); afterwards [`Master::surface`],
+    /// [`Master::fluid_output`] and [`Master::solid_output`] describe it.
+    pub fn step(&mut self) -> Result<(), MasterError> {
+        let step = self.step;
+        let time = step as f64;
+        let started = Instant::now();
+        self.fluid
+            .do_step(
+                StepInput {
+                    step,
+                    time,
+                    data: &self.surface,
+                },
+                &mut self.fluid_out,
+            )
+            .map_err(|source| MasterError::Slave {
+                role: Role::Fluid,
+                phase: "do-step",
+                step: Some(step),
+                source,
+            })?;
+        let fluid_done = Instant::now();
+        self.timing
+            .add(Role::Fluid, fluid_done - started, self.fluid.last_compute());
+        self.solid
+            .do_step(
+                StepInput {
+                    step,
+                    time,
+                    data: &self.fluid_out.data,
+                },
+                &mut self.solid_out,
+            )
+            .map_err(|source| MasterError::Slave {
+                role: Role::Solid,
+                phase: "do-step",
+                step: Some(step),
+                source,
+            })?;
+        self.timing
+            .add(Role::Solid, fluid_done.elapsed(), self.solid.last_compute());
+        if self.solid_out.substeps != self.substeps {
+            return Err(MasterError::Substeps {
+                reported: self.solid_out.substeps,
+                configured: self.substeps,
+                step: Some(step),
+            });
+        }
+        std::mem::swap(&mut self.surface, &mut self.solid_out.data);
+        self.step += 1;
+        self.timing.steps += 1;
+        Ok(())
+    }
+
+    /// Steps completed so far (the index of the next step).
+    pub fn steps_done(&self) -> u64 {
+        self.step
+    }
+
+    /// The current surface state S_n (6 values per node).
+    pub fn surface(&self) -> &[f64] {
+        &self.surface
+    }
+
+    /// The mesh from set-up.
+    pub fn mesh(&self) -> Option<&SurfaceMesh> {
+        self.mesh.as_ref()
+    }
+
+    /// The fluid's output of the last step (nodal forces and diagnostics).
+    pub fn fluid_output(&self) -> &StepOutput {
+        &self.fluid_out
+    }
+
+    /// The solid's output of the last step; its `data` now holds the previous surface.
+    pub fn solid_output(&self) -> &StepOutput {
+        &self.solid_out
+    }
+
+    /// Time spent so far.
+    pub fn timing(&self) -> Timing {
+        self.timing
+    }
+
+    /// Sets the accumulated timing (after resuming).
+    pub fn set_timing(&mut self, timing: Timing) {
+        self.timing = timing;
+    }
+
+    /// Reads both slaves' states (for a checkpoint).
+    pub fn save(&mut self) -> Result<MasterState, MasterError> {
+        let fluid = self
+            .fluid
+            .get_state()
+            .map_err(|source| MasterError::Slave {
+                role: Role::Fluid,
+                phase: "get-state",
+                step: Some(self.step),
+                source,
+            })?;
+        let solid = self
+            .solid
+            .get_state()
+            .map_err(|source| MasterError::Slave {
+                role: Role::Solid,
+                phase: "get-state",
+                step: Some(self.step),
+                source,
+            })?;
+        Ok(MasterState {
+            step: self.step,
+            surface: self.surface.clone(),
+            fluid,
+            solid,
+        })
+    }
+
+    /// Restores a state from [`Master::save`] after [`Master::set_up`].
+    pub fn restore(&mut self, state: &MasterState) -> Result<(), MasterError> {
+        if state.surface.len() != self.surface.len() {
+            return Err(MasterError::Slave {
+                role: Role::Solid,
+                phase: "set-state",
+                step: Some(state.step),
+                source: SlaveError::State(format!(
+                    "the checkpoint holds {} surface values, the mesh has {}",
+                    state.surface.len(),
+                    self.surface.len()
+                )),
+            });
+        }
+        self.fluid
+            .set_state(&state.fluid)
+            .map_err(|source| MasterError::Slave {
+                role: Role::Fluid,
+                phase: "set-state",
+                step: Some(state.step),
+                source,
+            })?;
+        self.solid
+            .set_state(&state.solid)
+            .map_err(|source| MasterError::Slave {
+                role: Role::Solid,
+                phase: "set-state",
+                step: Some(state.step),
+                source,
+            })?;
+        self.surface.copy_from_slice(&state.surface);
+        self.step = state.step;
+        Ok(())
+    }
+
+    /// Ends both slaves through the lifecycle (solid first, then fluid).
+    pub fn terminate(&mut self) -> Result<(), MasterError> {
+        let solid = self.solid.terminate();
+        let fluid = self.fluid.terminate();
+        solid.map_err(|source| MasterError::Slave {
+            role: Role::Solid,
+            phase: "terminate",
+            step: None,
+            source,
+        })?;
+        fluid.map_err(|source| MasterError::Slave {
+            role: Role::Fluid,
+            phase: "terminate",
+            step: None,
+            source,
+        })
+    }
+
+    /// Stops both slaves at once (after a fault).
+    pub fn abort(&mut self) {
+        self.solid.abort();
+        self.fluid.abort();
+    }
+}

@@ -1,0 +1,75 @@
+//! Progress display: an indicatif bar (periods, ETA, current U/U0, MLUPS) when stderr is a
+//! terminal, otherwise one plain log line about every [`LOG_EVERY`] of wall time.
+
+use indicatif::{ProgressBar, ProgressStyle};
+use std::io::IsTerminal;
+use std::time::{Duration, Instant};
+
+/// Wall time between plain log lines.
+pub const LOG_EVERY: Duration = Duration::from_secs(10);
+
+/// Progress of one run.
+pub struct Progress {
+    bar: Option<ProgressBar>,
+    period: f64,
+    total: u64,
+    start_step: u64,
+    started: Instant,
+    last_log: Instant,
+    quiet: bool,
+}
+
+impl Progress {
+    /// Shows progress over `total` steps starting from `start_step` (a resumed run).
+    pub fn new(total: u64, start_step: u64, period: f64, quiet: bool) -> Progress {
+        let bar = (!quiet && std::io::stderr().is_terminal()).then(|| {
+            let bar = ProgressBar::new(total);
+            bar.set_style(
+                ProgressStyle::with_template(
+                    "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} steps (ETA {eta}) {msg}",
+                )
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+            );
+            bar.set_position(start_step);
+            bar
+        });
+        Progress {
+            bar,
+            period,
+            total,
+            start_step,
+            started: Instant::now(),
+            last_log: Instant::now(),
+            quiet,
+        }
+    }
+
+    /// Reports that `done` steps are complete; `u_over_u0` and `mlups` may be NaN when not
+    /// known yet.
+    pub fn update(&mut self, done: u64, u_over_u0: f64, mlups: f64) {
+        let periods = done as f64 / self.period;
+        let msg = format!(
+            "period {periods:.2}/{:.2}  U/U0 {u_over_u0:.4}  MLUPS {mlups:.1}",
+            self.total as f64 / self.period
+        );
+        if let Some(bar) = &self.bar {
+            bar.set_position(done);
+            bar.set_message(msg);
+        } else if !self.quiet && (self.last_log.elapsed() >= LOG_EVERY || done == self.total) {
+            self.last_log = Instant::now();
+            let rate = (done - self.start_step) as f64 / self.started.elapsed().as_secs_f64();
+            let eta = (self.total - done) as f64 / rate.max(1e-12);
+            eprintln!(
+                "coordinator: step {done}/{}  {msg}  ETA {eta:.0} s",
+                self.total
+            );
+        }
+    }
+
+    /// Removes the bar.
+    pub fn finish(&self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}

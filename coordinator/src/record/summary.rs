@@ -1,0 +1,144 @@
+//! `summary.json`: the resolved spec, the code version, how the run went (steps, transport,
+//! timing per side) and the per-period swimmer measures that follow from the recorded time
+//! series alone (METHOD.md §5): U/U0, P/P0, economy, trailing-edge and centroid amplitudes
+//! over A0, mean force over F0; plus their mean over the steady periods (from the first
+//! period after which U changes by less than 1 % per period).
+//!
+//! Scales (METHOD.md §1): U0 = L / τ, P0 = ½ ρ U0³ w L, F0 = ½ ρ U0² w L, ρ = 1.
+
+use super::Recorder;
+use crate::master::Timing;
+use serde::Serialize;
+use shared::Spec;
+
+/// Measures of one stroke period.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PeriodMeasures {
+    /// 0-based index of the period.
+    pub period: usize,
+    /// Swimming speed relative to the far field, −(Δx_cm/τ − ū_far), over U0.
+    #[serde(rename = "U_over_U0")]
+    pub u_over_u0: f64,
+    /// Mean input power over P0.
+    #[serde(rename = "P_over_P0")]
+    pub p_over_p0: f64,
+    /// (U/U0) / (P/P0).
+    pub economy: f64,
+    /// Half the peak-to-peak z excursion of the trailing edge over A0.
+    pub te_amplitude_over_a0: f64,
+    /// Half the peak-to-peak z excursion of the centroid over A0.
+    pub cm_amplitude_over_a0: f64,
+    /// Mean hydrodynamic force on the plate (x, y, z) over F0.
+    pub mean_force_over_f0: [f64; 3],
+}
+
+/// Splits the rows into whole periods and measures each.
+pub fn per_period(rec: &Recorder, spec: &Spec) -> Vec<PeriodMeasures> {
+    let tau = spec.actuation.period;
+    let l = spec.swimmer.length;
+    let w = spec.swimmer.leading_width();
+    let u0 = l / tau;
+    let p0 = 0.5 * u0.powi(3) * w * l;
+    let f0 = 0.5 * u0 * u0 * w * l;
+    let a0 = spec.actuation.amplitude;
+    let steps = tau.round().max(1.0) as usize;
+    let mut out = Vec::new();
+    for (k, rows) in rec.rows.chunks_exact(steps).enumerate() {
+        let n = rows.len() as f64;
+        let mean = |c: usize| rows.iter().map(|r| r.values[c]).sum::<f64>() / n;
+        let half_range = |c: usize| {
+            let (lo, hi) = rows
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+                    (lo.min(r.values[c]), hi.max(r.values[c]))
+                });
+            0.5 * (hi - lo)
+        };
+        // Centroid x before the period: the last row of the previous one, or the start.
+        let x_start = if k == 0 {
+            rows[0].values[8]
+        } else {
+            rec.rows[k * steps - 1].values[8]
+        };
+        let x_end = rows[rows.len() - 1].values[8];
+        let u = -((x_end - x_start) / tau - mean(19));
+        let p = mean(14);
+        let a = |v: f64| if a0 > 0.0 { v / a0 } else { f64::NAN };
+        out.push(PeriodMeasures {
+            period: k,
+            u_over_u0: u / u0,
+            p_over_p0: p / p0,
+            economy: (u / u0) / (p / p0),
+            te_amplitude_over_a0: a(half_range(7)),
+            cm_amplitude_over_a0: a(half_range(10)),
+            mean_force_over_f0: [mean(11) / f0, mean(12) / f0, mean(13) / f0],
+        });
+    }
+    out
+}
+
+/// Index of the first steady period: U changes by < 1 % per period from there on.
+pub fn first_steady(periods: &[PeriodMeasures]) -> Option<usize> {
+    let changes_little = |k: usize| {
+        let (a, b) = (periods[k - 1].u_over_u0, periods[k].u_over_u0);
+        (b - a).abs() <= 0.01 * b.abs().max(1e-12)
+    };
+    (1..periods.len()).find(|&start| (start..periods.len()).all(changes_little))
+}
+
+/// The summary document.
+pub fn build(
+    spec: &Spec,
+    rec: &Recorder,
+    timing: &Timing,
+    wall_s: f64,
+    transport: &str,
+    slaves: serde_json::Value,
+) -> serde_json::Value {
+    let periods = per_period(rec, spec);
+    let steady = first_steady(&periods).map(|first| {
+        let s = &periods[first..];
+        let n = s.len() as f64;
+        let m = |f: &dyn Fn(&PeriodMeasures) -> f64| s.iter().map(f).sum::<f64>() / n;
+        serde_json::json!({
+            "first_period": first,
+            "periods": s.len(),
+            "U_over_U0": m(&|p| p.u_over_u0),
+            "P_over_P0": m(&|p| p.p_over_p0),
+            "economy": m(&|p| p.economy),
+            "te_amplitude_over_A0": m(&|p| p.te_amplitude_over_a0),
+            "cm_amplitude_over_A0": m(&|p| p.cm_amplitude_over_a0),
+            "mean_force_over_F0": [
+                m(&|p| p.mean_force_over_f0[0]),
+                m(&|p| p.mean_force_over_f0[1]),
+                m(&|p| p.mean_force_over_f0[2]),
+            ],
+        })
+    });
+    let last = rec.rows.last().map(|r| r.values.to_vec());
+    let coupling = timing.transport_s + timing.solid_s;
+    serde_json::json!({
+        "code_version": concat!("flexswim coordinator ", env!("CARGO_PKG_VERSION")),
+        "spec": spec,
+        "transport": transport,
+        "slaves": slaves,
+        "steps": rec.rows.len(),
+        "periods_simulated": rec.rows.len() as f64 / spec.actuation.period,
+        "last_sample": last.map(|v| {
+            crate::swimmer::COLUMNS.iter().zip(v).map(|(c, v)| (c.to_string(), serde_json::json!(v))).collect::<serde_json::Map<_, _>>()
+        }),
+        "steady": steady,
+        "per_period": periods,
+        "not_yet_computed": [
+            "phase_lag_over_pi", "te_angle", "st_leading", "st_trailing",
+            "drive_force_amplitude_over_F0", "mean moment components"
+        ],
+        "timing": {
+            "fluid_s": timing.fluid_s,
+            "solid_s": timing.solid_s,
+            "transport_s": timing.transport_s,
+            "wall_s": wall_s,
+            "coupling_overhead_fraction": if wall_s > 0.0 { coupling / wall_s } else { 0.0 },
+        },
+    })
+}

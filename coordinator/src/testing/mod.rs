@@ -1,0 +1,21 @@
+//! Test doubles: two small, deterministic slaves that honour the protocol and the array
+//! layouts but are NOT the project's physics (no lattice Boltzmann, no lattice-spring
+//! plate). They exist so that the transports, the master loop, supervision, checkpoints and
+//! recording can be tested end to end while the real solvers are wired in separately.
+//!
+//! - [`TestSolid`]: a rectangular net of nodes joined by linear springs along the grid edges,
+//!   its leading-edge column plunged as A0 cos ωt, integrated with symplectic Euler over the
+//!   configured substeps.
+//! - [`TestFluid`]: linear drag on each node relative to the free stream, F = −c a (v − u∞),
+//!   with the reaction accumulated as "fluid momentum".
+
+mod fluid;
+mod solid;
+
+pub use fluid::TestFluid;
+pub use solid::TestSolid;
+
+/// bincode configuration of the test doubles' state blobs.
+pub(crate) fn state_config() -> bincode::config::Configuration {
+    bincode::config::standard()
+}

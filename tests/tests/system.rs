@@ -1,0 +1,401 @@
+//! Multi-process system tests of the coordinator, with the TEST-DOUBLE slaves of
+//! `coordinator::testing` run as real child processes (`flexswim-test-slave`) over iceoryx2.
+//! They test the coupling machinery (transports, supervision, checkpoints, recording), not
+//! physics. Each test uses its own run id, so they run in parallel without meeting.
+//!
+//! Contracts tested, bit for bit where stated:
+//! - in-process ≡ iceoryx2 (`timeseries.csv` and `recording.mcap` byte-identical);
+//! - resumed after SIGKILL (and after SIGINT) ≡ uninterrupted;
+//! - SIGKILL / SIGSTOP of either slave: non-zero exit naming the side and the step within
+//!   timeout + 5 s, no child left, no service of the run left, and the next run succeeds;
+//! - bad input: exit 2, a message naming the problem, nothing left behind.
+
+use coordinator::transport::IpcSession;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+use system_tests::{pgrep, send_signal, unique_run_id};
+
+const COORDINATOR: &str = env!("CARGO_BIN_EXE_coordinator-under-test");
+const SLAVE: &str = env!("CARGO_BIN_EXE_flexswim-test-slave");
+
+/// 80 steps: τ = 40 fluid steps, 2 periods, a frame every 5 steps.
+const SHORT: &[&str] = &[
+    "--set",
+    "actuation.period=40",
+    "--set",
+    "run.periods=2",
+    "--set",
+    "run.output_interval=5",
+];
+
+/// Long enough (4000 steps at ≥ 4 ms each) that a signal always lands mid-run.
+const LONG: &[&str] = &[
+    "--set",
+    "actuation.period=40",
+    "--set",
+    "run.periods=100",
+    "--set",
+    "run.output_interval=5",
+];
+
+/// Slave processes of run `run_id` (`role` or any): the pattern is anchored at the start of
+/// the command line, so the coordinator, whose arguments quote the slave command, is not
+/// counted.
+fn slaves_of(run_id: &str, role: Option<&str>) -> Vec<u32> {
+    let role = role.map_or(String::from(".*"), |r| format!(" --role {r}"));
+    pgrep(&format!("^{SLAVE}{role} --tag {run_id}( |$)"))
+}
+
+fn slave_cmd(role: &str, run_id: &str, extra: &str) -> String {
+    format!("{SLAVE} --role {role} --tag {run_id} {extra}")
+}
+
+/// Arguments of `coordinator run` into `out` with test-double child processes.
+fn process_args(out: &Path, run_id: &str, case: &[&str], extra_slave: &str) -> Vec<String> {
+    let mut a: Vec<String> = vec!["run".into(), "--out".into(), out.display().to_string()];
+    a.extend(case.iter().map(|s| s.to_string()));
+    a.extend([
+        "--fluid-cmd".into(),
+        slave_cmd("fluid", run_id, extra_slave),
+        "--solid-cmd".into(),
+        slave_cmd("solid", run_id, extra_slave),
+        "--run-id".into(),
+        run_id.into(),
+        "--quiet".into(),
+    ]);
+    a
+}
+
+fn coordinator(args: &[String]) -> Output {
+    Command::new(COORDINATOR)
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .expect("the coordinator starts")
+}
+
+fn spawn_coordinator(args: &[String]) -> Child {
+    Command::new(COORDINATOR)
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the coordinator starts")
+}
+
+fn stderr_of(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn partial(out: &Path) -> PathBuf {
+    PathBuf::from(format!("{}.partial", out.display()))
+}
+
+fn read(path: PathBuf) -> Vec<u8> {
+    std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// Waits up to `limit` for `cond`, checking every 20 ms.
+fn wait_until(limit: Duration, mut cond: impl FnMut() -> bool) -> bool {
+    let until = Instant::now() + limit;
+    while Instant::now() < until {
+        if cond() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    cond()
+}
+
+/// Nothing of run `run_id` is left: no slave process, no iceoryx2 service.
+fn assert_nothing_left(run_id: &str) {
+    let pattern = format!("--tag {run_id}( |$)");
+    assert!(
+        wait_until(Duration::from_secs(3), || pgrep(&pattern).is_empty()),
+        "processes of run {run_id} are still alive: {:?}",
+        pgrep(&pattern)
+    );
+    assert!(
+        !IpcSession::run_services_exist(run_id),
+        "iceoryx2 services of run {run_id} are left behind"
+    );
+}
+
+fn assert_same_results(a: &Path, b: &Path) {
+    for f in ["timeseries.csv", "recording.mcap"] {
+        let (x, y) = (read(a.join(f)), read(b.join(f)));
+        assert!(
+            x == y,
+            "{f} differs between {} and {}",
+            a.display(),
+            b.display()
+        );
+    }
+}
+
+/// Runs the short case with test-double child processes into `out` and checks it succeeds.
+fn reference_run(out: &Path, name: &str) {
+    let id = unique_run_id(name);
+    let o = coordinator(&process_args(out, &id, SHORT, ""));
+    assert!(
+        o.status.success(),
+        "reference run failed: {}",
+        stderr_of(&o)
+    );
+    assert_nothing_left(&id);
+}
+
+/// Contract: the iceoryx2 transport with child processes gives the bit-identical time series
+/// and recording of the in-process transport.
+#[test]
+fn in_process_and_iceoryx2_are_bitwise_identical() {
+    let dir = tempfile::tempdir().unwrap();
+    let ipc = dir.path().join("ipc");
+    reference_run(&ipc, "parity");
+    let threads = dir.path().join("threads");
+    let mut args: Vec<String> = vec!["run".into(), "--out".into(), threads.display().to_string()];
+    args.extend(SHORT.iter().map(|s| s.to_string()));
+    args.extend(["--in-process", "--test-double-slaves", "--quiet"].map(String::from));
+    let o = coordinator(&args);
+    assert!(
+        o.status.success(),
+        "in-process run failed: {}",
+        stderr_of(&o)
+    );
+    assert_same_results(&ipc, &threads);
+    let csv = String::from_utf8(read(ipc.join("timeseries.csv"))).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 80, "header + one line per step");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&read(ipc.join("summary.json"))).unwrap();
+    assert_eq!(summary["transport"], "iceoryx2");
+    assert_eq!(summary["steps"], 80);
+    assert_eq!(summary["per_period"].as_array().unwrap().len(), 2);
+}
+
+/// Contract: a run killed (SIGKILL of the coordinator) after a checkpoint and resumed gives
+/// the bit-identical results of an uninterrupted run; the orphaned slaves exit by themselves.
+#[test]
+fn resume_after_sigkill_equals_uninterrupted() {
+    let dir = tempfile::tempdir().unwrap();
+    let reference = dir.path().join("reference");
+    reference_run(&reference, "resume-ref");
+    let out = dir.path().join("killed");
+    let id = unique_run_id("resume-kill");
+    let mut args = process_args(&out, &id, SHORT, "--step-delay-ms 15");
+    args.extend(["--checkpoint-every".into(), "0.5".into()]);
+    let mut child = spawn_coordinator(&args);
+    let checkpoint = partial(&out).join("checkpoint.bin");
+    assert!(
+        wait_until(Duration::from_secs(30), || checkpoint.exists()),
+        "no checkpoint appeared"
+    );
+    send_signal(child.id(), "KILL");
+    child.wait().unwrap();
+    assert!(!out.exists(), "a killed run must not publish its output");
+    assert!(
+        wait_until(Duration::from_secs(3), || slaves_of(&id, None).is_empty()),
+        "the orphaned slaves did not exit"
+    );
+    let o = coordinator(&[
+        "resume".into(),
+        out.display().to_string(),
+        "--quiet".into(),
+        "--run-id".into(),
+        unique_run_id("resume-continue"),
+    ]);
+    assert!(o.status.success(), "resume failed: {}", stderr_of(&o));
+    assert!(!partial(&out).exists(), "the work directory is published");
+    assert_same_results(&reference, &out);
+    // The killed coordinator could not clean up; the next one removes what its dead nodes
+    // left in shared memory.
+    assert_nothing_left(&id);
+}
+
+/// Contract: SIGINT writes a checkpoint, stops the slaves and exits with 130; resuming gives
+/// the uninterrupted results bit for bit.
+#[test]
+fn sigint_checkpoints_and_resume_completes() {
+    let dir = tempfile::tempdir().unwrap();
+    let reference = dir.path().join("reference");
+    reference_run(&reference, "sigint-ref");
+    let out = dir.path().join("interrupted");
+    let id = unique_run_id("sigint");
+    let mut child = spawn_coordinator(&process_args(&out, &id, SHORT, "--step-delay-ms 15"));
+    assert!(
+        wait_until(Duration::from_secs(10), || slaves_of(&id, None).len() == 2),
+        "the slaves did not start"
+    );
+    std::thread::sleep(Duration::from_millis(300));
+    send_signal(child.id(), "INT");
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(130));
+    assert!(partial(&out).join("checkpoint.bin").exists());
+    assert_nothing_left(&id);
+    let o = coordinator(&[
+        "resume".into(),
+        out.display().to_string(),
+        "--quiet".into(),
+        "--run-id".into(),
+        unique_run_id("sigint-continue"),
+    ]);
+    assert!(o.status.success(), "resume failed: {}", stderr_of(&o));
+    assert_same_results(&reference, &out);
+}
+
+/// Signals `role`'s process mid-run and checks the coordinator's reaction, then that the
+/// same command works again right after.
+fn fault(role: &str, signal: &str) {
+    const TIMEOUT_S: u64 = 3;
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let id = unique_run_id(&format!("fault-{role}-{signal}"));
+    let mut args = process_args(&out, &id, LONG, "--step-delay-ms 2");
+    args.extend(["--timeout".into(), TIMEOUT_S.to_string()]);
+    let child = spawn_coordinator(&args);
+    assert!(
+        wait_until(Duration::from_secs(10), || slaves_of(&id, None).len() == 2),
+        "the slaves did not start"
+    );
+    std::thread::sleep(Duration::from_millis(300));
+    let victim = slaves_of(&id, Some(role));
+    assert_eq!(victim.len(), 1, "one {role} process: {victim:?}");
+    let signalled = Instant::now();
+    send_signal(victim[0], signal);
+    let o = child.wait_with_output().unwrap();
+    let took = signalled.elapsed();
+    let err = stderr_of(&o);
+    assert!(!o.status.success(), "the coordinator must fail: {err}");
+    assert_ne!(o.status.code(), Some(2), "a fault is not bad input: {err}");
+    assert!(
+        took < Duration::from_secs(TIMEOUT_S + 5),
+        "took {took:?} to notice"
+    );
+    let line = err
+        .lines()
+        .find(|l| l.starts_with("coordinator: error:"))
+        .unwrap_or_else(|| panic!("no error line in: {err}"));
+    assert!(line.contains(&format!("{role} failed")), "{line}");
+    assert!(line.contains("at step"), "{line}");
+    let expected = if signal == "KILL" {
+        "killed by signal 9"
+    } else {
+        "stopped (SIGSTOP)"
+    };
+    assert!(err.contains(expected), "{err}");
+    assert!(
+        !out.exists() && !partial(&out).exists(),
+        "no output of a failed run"
+    );
+    assert_nothing_left(&id);
+
+    let again = dir.path().join("again");
+    let id2 = unique_run_id(&format!("fault-{role}-{signal}-again"));
+    let o = coordinator(&process_args(&again, &id2, SHORT, "--step-delay-ms 2"));
+    assert!(o.status.success(), "the next run failed: {}", stderr_of(&o));
+    assert_nothing_left(&id2);
+}
+
+#[test]
+fn sigkill_of_fluid_is_reported_and_cleaned_up() {
+    fault("fluid", "KILL");
+}
+
+#[test]
+fn sigkill_of_solid_is_reported_and_cleaned_up() {
+    fault("solid", "KILL");
+}
+
+#[test]
+fn sigstop_of_fluid_is_reported_and_cleaned_up() {
+    fault("fluid", "STOP");
+}
+
+#[test]
+fn sigstop_of_solid_is_reported_and_cleaned_up() {
+    fault("solid", "STOP");
+}
+
+/// Runs a bad command: exit 2, `needle` in the message, nothing left behind.
+fn refused(args: Vec<String>, out: &Path, run_id: &str, needle: &str) {
+    let o = coordinator(&args);
+    let err = stderr_of(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains(needle), "expected {needle:?} in: {err}");
+    assert!(
+        !out.exists() && !partial(out).exists(),
+        "nothing is written"
+    );
+    assert_nothing_left(run_id);
+}
+
+#[test]
+fn unknown_set_key_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let id = unique_run_id("bad-key");
+    let mut args = process_args(&out, &id, SHORT, "");
+    args.extend(["--set".into(), "swimmer.lenght=5".into()]);
+    refused(args, &out, &id, "swimmer.lenght");
+}
+
+#[test]
+fn malformed_spec_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let spec = dir.path().join("broken.toml");
+    std::fs::write(&spec, "[swimmer\nlength = \n").unwrap();
+    let out = dir.path().join("out");
+    let id = unique_run_id("bad-spec");
+    let mut args = process_args(&out, &id, SHORT, "");
+    args.insert(1, spec.display().to_string());
+    refused(args, &out, &id, "broken.toml");
+}
+
+#[test]
+fn missing_executable_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let id = unique_run_id("missing-exe");
+    let mut args = process_args(&out, &id, SHORT, "");
+    let at = args.iter().position(|a| a == "--solid-cmd").unwrap();
+    args[at + 1] = "/nonexistent/solid slave".into();
+    refused(
+        args,
+        &out,
+        &id,
+        "solid: cannot start `/nonexistent/solid slave`",
+    );
+}
+
+#[test]
+fn wrong_protocol_version_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let id = unique_run_id("bad-version");
+    let mut args = process_args(&out, &id, SHORT, "");
+    let at = args.iter().position(|a| a == "--solid-cmd").unwrap();
+    args[at + 1] = slave_cmd("solid", &id, "--protocol-version 99");
+    refused(
+        args,
+        &out,
+        &id,
+        "protocol version mismatch: coordinator speaks 1, slave speaks 99",
+    );
+}
+
+#[test]
+fn solid_with_other_substep_count_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let id = unique_run_id("bad-substeps");
+    let mut args = process_args(&out, &id, SHORT, "");
+    let at = args.iter().position(|a| a == "--solid-cmd").unwrap();
+    args[at + 1] = slave_cmd("solid", &id, "--substeps 4");
+    refused(
+        args,
+        &out,
+        &id,
+        "the solid reports 4 substeps per fluid step, but run.substeps = 8",
+    );
+}
