@@ -100,3 +100,62 @@ impl Checkpoint {
         Ok(cp)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::app::Slaves;
+    use shared::slave::SurfaceMesh;
+
+    fn sample() -> Checkpoint {
+        let mesh = SurfaceMesh {
+            triangles: vec![[0, 1, 2]],
+            initial: (0..18).map(|i| i as f64 * 0.1).collect(),
+        };
+        Checkpoint {
+            format: CHECKPOINT_FORMAT,
+            spec_toml: "[run]\nperiods = 1.0\n".into(),
+            launch: LaunchPlan {
+                slaves: Slaves::InProcessTestDoubles,
+                timeout_s: 3.0,
+                checkpoint_every: Some(0.5),
+            },
+            master: MasterState {
+                step: 7,
+                surface: mesh.initial.clone(),
+                fluid: vec![1, 2, 3],
+                solid: vec![],
+            },
+            recorder: Recorder::new(&mesh, 40.0, 5),
+            timing: Timing::default(),
+        }
+    }
+
+    #[test]
+    fn round_trip_and_refusals() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("cp.bin");
+        let cp = sample();
+        cp.write_atomic(&path).unwrap();
+        assert!(!dir.path().join("cp.bin.tmp").exists());
+        let back = Checkpoint::read(&path).unwrap();
+        assert_eq!(back.master.step, 7);
+        assert_eq!(back.master.fluid, vec![1, 2, 3]);
+        assert_eq!(back.recorder, cp.recorder);
+        assert_eq!(back.launch, cp.launch);
+
+        let mut bytes = std::fs::read(&path).unwrap();
+        bytes.push(0);
+        std::fs::write(&path, &bytes).unwrap();
+        let err = Checkpoint::read(&path).unwrap_err().to_string();
+        assert!(err.contains("trailing"), "{err}");
+        std::fs::write(&path, b"not a checkpoint").unwrap();
+        assert!(matches!(
+            Checkpoint::read(&path),
+            Err(CheckpointError::Format { .. })
+        ));
+        let missing = dir.path().join("missing.bin");
+        let err = Checkpoint::read(&missing).unwrap_err().to_string();
+        assert!(err.contains("missing.bin"), "{err}");
+    }
+}

@@ -349,3 +349,169 @@ impl<F: SlaveLink, S: SlaveLink> Master<F, S> {
         self.fluid.abort();
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{TestFluid, TestSolid};
+    use crate::transport::{Direct, ThreadSlave};
+    use shared::slave::{SetUpReply, Slave};
+    use shared::Spec;
+
+    fn spec() -> Spec {
+        Spec::from_overrides(&["actuation.period=40".into(), "run.periods=1".into()]).unwrap()
+    }
+
+    fn direct(spec: &Spec, substeps: Option<u32>) -> Master<Direct<TestFluid>, Direct<TestSolid>> {
+        Master::new(
+            Direct::new(TestFluid::new(spec, Duration::ZERO)),
+            Direct::new(TestSolid::new(spec, substeps, Duration::ZERO).unwrap()),
+            spec.run.substeps,
+        )
+    }
+
+    fn bits(v: &[f64]) -> Vec<u64> {
+        v.iter().map(|x| x.to_bits()).collect()
+    }
+
+    #[test]
+    fn a_solid_with_another_substep_count_is_refused_at_set_up() {
+        let spec = spec();
+        let mut m = direct(&spec, Some(4));
+        let err = m.set_up().unwrap_err();
+        assert!(err.is_bad_input());
+        assert_eq!(
+            err.to_string(),
+            "the solid reports 4 substeps per fluid step, but run.substeps = 8: refused"
+        );
+    }
+
+    /// A solid that promises 8 substeps at set-up and takes 7 in step 3.
+    struct Cheat(TestSolid);
+
+    impl Slave for Cheat {
+        fn role(&self) -> Role {
+            Role::Solid
+        }
+        fn set_up(&mut self, mesh: Option<&SurfaceMesh>) -> Result<SetUpReply, SlaveError> {
+            self.0.set_up(mesh)
+        }
+        fn do_step(
+            &mut self,
+            input: StepInput<'_>,
+            output: &mut StepOutput,
+        ) -> Result<(), SlaveError> {
+            self.0.do_step(input, output)?;
+            if input.step == 3 {
+                output.substeps = 7;
+            }
+            Ok(())
+        }
+        fn get_state(&mut self) -> Result<Vec<u8>, SlaveError> {
+            self.0.get_state()
+        }
+        fn set_state(&mut self, state: &[u8]) -> Result<(), SlaveError> {
+            self.0.set_state(state)
+        }
+        fn terminate(&mut self) -> Result<(), SlaveError> {
+            self.0.terminate()
+        }
+    }
+
+    #[test]
+    fn a_solid_that_skips_a_substep_is_refused_at_that_step() {
+        let spec = spec();
+        let mut m = Master::new(
+            Direct::new(TestFluid::new(&spec, Duration::ZERO)),
+            Direct::new(Cheat(TestSolid::new(&spec, None, Duration::ZERO).unwrap())),
+            8,
+        );
+        m.set_up().unwrap();
+        for _ in 0..3 {
+            m.step().unwrap();
+        }
+        let err = m.step().unwrap_err();
+        assert!(
+            matches!(
+                err,
+                MasterError::Substeps {
+                    reported: 7,
+                    configured: 8,
+                    step: Some(3)
+                }
+            ),
+            "{err}"
+        );
+    }
+
+    /// Contract: the thread transport gives the bit-identical trajectory of direct calls.
+    #[test]
+    fn threads_equal_direct_calls_bit_for_bit() {
+        let spec = spec();
+        let mut a = direct(&spec, None);
+        let mut b = Master::new(
+            ThreadSlave::instantiate(
+                Role::Fluid,
+                &spec,
+                Box::new(|s: &Spec| Ok(TestFluid::new(s, Duration::ZERO))),
+            )
+            .unwrap(),
+            ThreadSlave::instantiate(
+                Role::Solid,
+                &spec,
+                Box::new(|s: &Spec| TestSolid::new(s, None, Duration::ZERO)),
+            )
+            .unwrap(),
+            8,
+        );
+        a.set_up().unwrap();
+        b.set_up().unwrap();
+        for _ in 0..50 {
+            a.step().unwrap();
+            b.step().unwrap();
+        }
+        assert_eq!(bits(a.surface()), bits(b.surface()));
+        assert_eq!(bits(&a.fluid_output().data), bits(&b.fluid_output().data));
+        a.terminate().unwrap();
+        b.terminate().unwrap();
+        assert_eq!(b.timing().steps, 50);
+    }
+
+    /// Contract: save, then restore into a fresh pair, continues bit for bit.
+    #[test]
+    fn restored_run_continues_bit_for_bit() {
+        let spec = spec();
+        let mut a = direct(&spec, None);
+        a.set_up().unwrap();
+        for _ in 0..30 {
+            a.step().unwrap();
+        }
+        let saved = a.save().unwrap();
+        for _ in 0..20 {
+            a.step().unwrap();
+        }
+        let mut b = direct(&spec, None);
+        b.set_up().unwrap();
+        b.restore(&saved).unwrap();
+        assert_eq!(b.steps_done(), 30);
+        for _ in 0..20 {
+            b.step().unwrap();
+        }
+        assert_eq!(bits(a.surface()), bits(b.surface()));
+        assert_eq!(
+            bits(&a.fluid_output().diagnostics),
+            bits(&b.fluid_output().diagnostics)
+        );
+    }
+
+    #[test]
+    fn a_state_of_another_size_is_refused() {
+        let spec = spec();
+        let mut a = direct(&spec, None);
+        a.set_up().unwrap();
+        let mut saved = a.save().unwrap();
+        saved.surface.pop();
+        let err = a.restore(&saved).unwrap_err().to_string();
+        assert!(err.contains("surface values"), "{err}");
+    }
+}

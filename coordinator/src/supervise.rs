@@ -267,3 +267,46 @@ fn signal_name(sig: i32) -> &'static str {
         _ => "signal",
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn commands_parse_and_exits_read_well() {
+        let c = SlaveCommand::parse(Role::Solid, "  /bin/model  --fast 3 ").unwrap();
+        assert_eq!(c.program, PathBuf::from("/bin/model"));
+        assert_eq!(c.args, ["--fast", "3"]);
+        assert_eq!(c.display(), "/bin/model --fast 3");
+        let err = SlaveCommand::parse(Role::Fluid, "   ")
+            .unwrap_err()
+            .to_string();
+        assert_eq!(err, "--fluid-cmd: the command is empty");
+        assert_eq!(
+            describe_exit(ExitStatus::from_raw(9)),
+            "killed by signal 9 (SIGKILL)"
+        );
+        assert_eq!(
+            describe_exit(ExitStatus::from_raw(3 << 8)),
+            "exited with code 3"
+        );
+    }
+
+    /// A real child: its stderr tail and exit status are reported, and it is reaped.
+    #[test]
+    fn a_dying_child_is_reported_with_its_stderr() {
+        let cmd = SlaveCommand {
+            program: PathBuf::from("sh"),
+            args: vec![
+                "-c".into(),
+                "echo first >&2; echo last words >&2; exit 3".into(),
+            ],
+        };
+        let mut p = SlaveProcess::spawn(Role::Fluid, &cmd, "flexswim/test/fluid").unwrap();
+        assert!(p.wait_exit(Duration::from_secs(10)).is_some());
+        let report = p.report();
+        assert!(report.contains("exited with code 3"), "{report}");
+        assert!(report.contains("last words"), "{report}");
+        assert_eq!(p.stderr_tail(), ["first", "last words"]);
+    }
+}

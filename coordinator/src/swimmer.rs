@@ -125,3 +125,24 @@ impl SurfaceGeometry {
         Row { step, values: v }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::TestSolid;
+    use shared::slave::Slave;
+    use shared::Spec;
+
+    #[test]
+    fn edges_of_the_test_net_are_its_first_and_last_columns() {
+        let spec = Spec::from_overrides(&[]).unwrap();
+        let mut solid = TestSolid::new(&spec, None, std::time::Duration::ZERO).unwrap();
+        let mesh = solid.set_up(None).unwrap().mesh.unwrap();
+        let g = SurfaceGeometry::from_mesh(&mesh);
+        // 50 / 2.325 → 23 columns, 20 / 2.325 → 10 rows.
+        assert_eq!(g.leading.len(), 10);
+        assert_eq!(g.trailing.len(), 10);
+        assert!(g.leading.iter().all(|&i| i % 23 == 0));
+        assert!(g.trailing.iter().all(|&i| i % 23 == 22));
+    }
+}

@@ -38,3 +38,13 @@ pub fn send_signal(pid: u32, signal: &str) {
 pub fn unique_run_id(name: &str) -> String {
     format!("t{}-{name}", std::process::id())
 }
+
+/// CPU time (user + system) of process `pid` so far, in clock ticks (1/100 s on Linux),
+/// from `/proc/<pid>/stat`.
+pub fn cpu_ticks(pid: u32) -> u64 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).expect("the process exists");
+    let after_name = stat.rsplit_once(')').expect("stat has a command name").1;
+    let fields: Vec<&str> = after_name.split_whitespace().collect();
+    // Fields 14 and 15 of stat(5) (utime, stime) are the 12th and 13th after the name.
+    fields[11].parse::<u64>().unwrap() + fields[12].parse::<u64>().unwrap()
+}

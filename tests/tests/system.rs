@@ -14,7 +14,7 @@ use coordinator::transport::IpcSession;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
-use system_tests::{pgrep, send_signal, unique_run_id};
+use system_tests::{cpu_ticks, pgrep, send_signal, unique_run_id};
 
 const COORDINATOR: &str = env!("CARGO_BIN_EXE_coordinator-under-test");
 const SLAVE: &str = env!("CARGO_BIN_EXE_flexswim-test-slave");
@@ -263,6 +263,16 @@ fn fault(role: &str, signal: &str) {
     assert_eq!(victim.len(), 1, "one {role} process: {victim:?}");
     let signalled = Instant::now();
     send_signal(victim[0], signal);
+    if signal == "STOP" {
+        // While it waits for the stopped slave, the coordinator must sleep, not spin.
+        let before = cpu_ticks(child.id());
+        std::thread::sleep(Duration::from_millis(1500));
+        let used = cpu_ticks(child.id()) - before;
+        assert!(
+            used <= 15,
+            "the waiting coordinator used {used} ticks of CPU in 1.5 s"
+        );
+    }
     let o = child.wait_with_output().unwrap();
     let took = signalled.elapsed();
     let err = stderr_of(&o);

@@ -143,3 +143,65 @@ pub fn write(path: &Path, rec: &Recorder) -> Result<(), ::mcap::McapError> {
     w.finish()?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::swimmer::Row;
+    use shared::slave::SurfaceMesh;
+
+    /// The file reads back with the mcap reader: two channels with their schemas, one scene
+    /// per frame and one sample per frame after the initial one, at simulation log times.
+    #[test]
+    fn recording_reads_back() {
+        let mesh = SurfaceMesh {
+            triangles: vec![[0, 1, 2], [1, 3, 2]],
+            initial: (0..24).map(|i| i as f64).collect(),
+        };
+        let mut rec = Recorder::new(&mesh, 40.0, 5);
+        for step in 1..=20u64 {
+            rec.rows.push(Row {
+                step,
+                values: [step as f64; 21],
+            });
+            if step % 5 == 0 {
+                rec.frames.push(crate::record::Frame {
+                    step,
+                    positions: vec![0.5; 12],
+                });
+            }
+        }
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("r.mcap");
+        write(&path, &rec).unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        let mut scenes = 0;
+        let mut samples = 0;
+        for m in ::mcap::MessageStream::new(&bytes).unwrap() {
+            let m = m.unwrap();
+            let value: Value = serde_json::from_slice(&m.data).unwrap();
+            match m.channel.topic.as_str() {
+                "/plate" => {
+                    scenes += 1;
+                    let schema = m.channel.schema.as_ref().unwrap();
+                    assert_eq!(schema.name, "foxglove.SceneUpdate");
+                    let points = &value["entities"][0]["triangles"][0]["points"];
+                    assert_eq!(points.as_array().unwrap().len(), 6, "3 points per triangle");
+                }
+                "/swimmer" => {
+                    samples += 1;
+                    let step = value["step"].as_u64().unwrap();
+                    assert_eq!(m.log_time, log_time(step, 40.0));
+                    assert_eq!(value["te_z"].as_f64().unwrap(), step as f64);
+                }
+                other => panic!("unexpected topic {other}"),
+            }
+        }
+        assert_eq!((scenes, samples), (5, 4));
+        assert_eq!(
+            log_time(40, 40.0),
+            1_000_000_000,
+            "one period is one second"
+        );
+    }
+}

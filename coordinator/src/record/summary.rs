@@ -142,3 +142,48 @@ pub fn build(
         },
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::swimmer::Row;
+    use shared::slave::SurfaceMesh;
+
+    /// Rows of a plate whose centroid moves at −u (in −x) through a still far field, whose
+    /// trailing edge oscillates as z = a sin ωt, with constant power p and force f: the
+    /// measures must come out as these numbers in the documented scales.
+    #[test]
+    fn measures_of_a_prescribed_motion() {
+        let spec = Spec::from_overrides(&["actuation.period=40".into()]).unwrap();
+        let tau = 40.0;
+        let (u, a, p, f) = (0.3, 2.5, 0.7, [0.1, 0.0, -0.2]);
+        let mesh = SurfaceMesh {
+            triangles: vec![[0, 1, 2]],
+            initial: vec![0.0; 18],
+        };
+        let mut rec = Recorder::new(&mesh, tau, 5);
+        for step in 1..=120u64 {
+            let t = step as f64;
+            let mut v = [0.0; 21];
+            v[7] = a * (2.0 * std::f64::consts::PI * t / tau).sin();
+            v[8] = -u * t;
+            v[11..14].copy_from_slice(&f);
+            v[14] = p;
+            rec.rows.push(Row { step, values: v });
+        }
+        let l = spec.swimmer.length;
+        let w = spec.swimmer.leading_width();
+        let u0 = l / tau;
+        let periods = per_period(&rec, &spec);
+        assert_eq!(periods.len(), 3);
+        for m in &periods[1..] {
+            assert!((m.u_over_u0 - u / u0).abs() < 1e-12, "{m:?}");
+            assert!((m.p_over_p0 - p / (0.5 * u0.powi(3) * w * l)).abs() < 1e-12);
+            assert!((m.te_amplitude_over_a0 - a / spec.actuation.amplitude).abs() < 1e-12);
+            assert!((m.mean_force_over_f0[2] - f[2] / (0.5 * u0 * u0 * w * l)).abs() < 1e-12);
+        }
+        // The first period starts from its own first sample, one step short of a period.
+        assert!((periods[0].u_over_u0 - u / u0 * 39.0 / 40.0).abs() < 1e-12);
+        assert_eq!(first_steady(&periods), Some(2));
+    }
+}
