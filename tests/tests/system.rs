@@ -29,6 +29,17 @@ const SHORT: &[&str] = &[
     "run.output_interval=5",
 ];
 
+/// 120 steps: τ = 40, 3 periods; resume tests interrupt it early and compare with a run of
+/// it uninterrupted.
+const MEDIUM: &[&str] = &[
+    "--set",
+    "actuation.period=40",
+    "--set",
+    "run.periods=3",
+    "--set",
+    "run.output_interval=5",
+];
+
 /// Long enough (4000 steps at ≥ 4 ms each) that a signal always lands mid-run.
 const LONG: &[&str] = &[
     "--set",
@@ -135,10 +146,10 @@ fn assert_same_results(a: &Path, b: &Path) {
     }
 }
 
-/// Runs the short case with test-double child processes into `out` and checks it succeeds.
-fn reference_run(out: &Path, name: &str) {
+/// Runs `case` with test-double child processes into `out` and checks it succeeds.
+fn reference_run(out: &Path, name: &str, case: &[&str]) {
     let id = unique_run_id(name);
-    let o = coordinator(&process_args(out, &id, SHORT, ""));
+    let o = coordinator(&process_args(out, &id, case, ""));
     assert!(
         o.status.success(),
         "reference run failed: {}",
@@ -153,7 +164,7 @@ fn reference_run(out: &Path, name: &str) {
 fn in_process_and_iceoryx2_are_bitwise_identical() {
     let dir = tempfile::tempdir().unwrap();
     let ipc = dir.path().join("ipc");
-    reference_run(&ipc, "parity");
+    reference_run(&ipc, "parity", SHORT);
     let threads = dir.path().join("threads");
     let mut args: Vec<String> = vec!["run".into(), "--out".into(), threads.display().to_string()];
     args.extend(SHORT.iter().map(|s| s.to_string()));
@@ -180,11 +191,11 @@ fn in_process_and_iceoryx2_are_bitwise_identical() {
 fn resume_after_sigkill_equals_uninterrupted() {
     let dir = tempfile::tempdir().unwrap();
     let reference = dir.path().join("reference");
-    reference_run(&reference, "resume-ref");
+    reference_run(&reference, "resume-ref", MEDIUM);
     let out = dir.path().join("killed");
     let id = unique_run_id("resume-kill");
-    let mut args = process_args(&out, &id, SHORT, "--step-delay-ms 15");
-    args.extend(["--checkpoint-every".into(), "0.5".into()]);
+    let mut args = process_args(&out, &id, MEDIUM, "--step-delay-ms 15");
+    args.extend(["--checkpoint-every".into(), "0.25".into()]);
     let mut child = spawn_coordinator(&args);
     let checkpoint = partial(&out).join("checkpoint.bin");
     assert!(
@@ -219,10 +230,10 @@ fn resume_after_sigkill_equals_uninterrupted() {
 fn sigint_checkpoints_and_resume_completes() {
     let dir = tempfile::tempdir().unwrap();
     let reference = dir.path().join("reference");
-    reference_run(&reference, "sigint-ref");
+    reference_run(&reference, "sigint-ref", MEDIUM);
     let out = dir.path().join("interrupted");
     let id = unique_run_id("sigint");
-    let mut child = spawn_coordinator(&process_args(&out, &id, SHORT, "--step-delay-ms 15"));
+    let mut child = spawn_coordinator(&process_args(&out, &id, MEDIUM, "--step-delay-ms 15"));
     assert!(
         wait_until(Duration::from_secs(10), || slaves_of(&id, None).len() == 2),
         "the slaves did not start"
@@ -408,4 +419,30 @@ fn solid_with_other_substep_count_is_refused() {
         &id,
         "the solid reports 4 substeps per fluid step, but run.substeps = 8",
     );
+}
+
+#[test]
+fn a_run_into_the_work_directory_of_an_interrupted_one_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    std::fs::create_dir(partial(&out)).unwrap();
+    let id = unique_run_id("partial-exists");
+    let o = coordinator(&process_args(&out, &id, SHORT, ""));
+    let err = stderr_of(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("coordinator resume"), "{err}");
+    assert!(!out.exists());
+    assert_nothing_left(&id);
+}
+
+#[test]
+fn resume_without_a_checkpoint_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = coordinator(&[
+        "resume".into(),
+        dir.path().join("none").display().to_string(),
+    ]);
+    let err = stderr_of(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("checkpoint.bin"), "{err}");
 }
