@@ -446,3 +446,48 @@ fn resume_without_a_checkpoint_is_refused() {
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(err.contains("checkpoint.bin"), "{err}");
 }
+
+/// A structural model written in Python against iceoryx2's Python bindings from
+/// docs/PROTOCOL.md alone (`coordinator/examples/python/rigid_plunge_solid.py`, a rigid
+/// plate following z = A0 cos ωt) plugs in as the solid, checkpoints included. Needs a Python
+/// with `iceoryx2==0.10.0`, so it is ignored by default:
+/// `FLEXSWIM_PYTHON=/path/to/venv/bin/python cargo test --release -p system-tests -- --ignored python`
+#[test]
+#[ignore = "needs a Python with the iceoryx2 0.10 bindings (FLEXSWIM_PYTHON)"]
+fn python_structural_model_plugs_in() {
+    let python = std::env::var("FLEXSWIM_PYTHON").unwrap_or_else(|_| "python3".into());
+    let script = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../coordinator/examples/python/rigid_plunge_solid.py"
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("python");
+    let id = unique_run_id("python");
+    let mut args = process_args(&out, &id, SHORT, "");
+    let at = args.iter().position(|a| a == "--solid-cmd").unwrap();
+    args[at + 1] = format!("{python} {script} --tag {id}");
+    args.extend([
+        "--checkpoint-every".into(),
+        "0.5".into(),
+        "--timeout".into(),
+        "20".into(),
+    ]);
+    let o = coordinator(&args);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    let csv = String::from_utf8(read(out.join("timeseries.csv"))).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let (le_z, te_z) = (col("le_z"), col("te_z"));
+    let mut n = 0;
+    for line in lines {
+        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+        // A0 = 5 (the default), τ = 40: the rigid plate's every node is at A0 cos(2π t/τ).
+        let expected = 5.0 * (2.0 * std::f64::consts::PI * v[0] / 40.0).cos();
+        assert!((v[le_z] - expected).abs() < 1e-12, "{line}");
+        assert!((v[te_z] - expected).abs() < 1e-12, "{line}");
+        n += 1;
+    }
+    assert_eq!(n, 80);
+    assert_nothing_left(&id);
+}
