@@ -1,8 +1,10 @@
 //! `summary.json`: the resolved spec, the code version, how the run went (steps, transport,
 //! timing per side) and the per-period swimmer measures that follow from the recorded time
 //! series alone (METHOD.md §5): U/U0, P/P0, economy, trailing-edge and centroid amplitudes
-//! over A0, mean force over F0; plus their mean over the steady periods (from the first
-//! period after which U changes by less than 1 % per period).
+//! over A0, mean force over F0, the phase lag of the trailing-edge deflection behind the
+//! leading edge, the Strouhal numbers and the driving-force amplitude; plus their mean over
+//! the steady periods (from the first period after which U changes by less than 1 % per
+//! period).
 //!
 //! Scales (METHOD.md §1): U0 = L / τ, P0 = ½ ρ U0³ w L, F0 = ½ ρ U0² w L, ρ = 1.
 
@@ -25,11 +27,48 @@ pub struct PeriodMeasures {
     /// (U/U0) / (P/P0).
     pub economy: f64,
     /// Half the peak-to-peak z excursion of the trailing edge over A0.
+    #[serde(rename = "te_amplitude_over_A0")]
     pub te_amplitude_over_a0: f64,
     /// Half the peak-to-peak z excursion of the centroid over A0.
+    #[serde(rename = "cm_amplitude_over_A0")]
     pub cm_amplitude_over_a0: f64,
     /// Mean hydrodynamic force on the plate (x, y, z) over F0.
+    #[serde(rename = "mean_force_over_F0")]
     pub mean_force_over_f0: [f64; 3],
+    /// Phase lag Δθ/π of the deflection d(t) = z_te(t) − z_le(t) behind the leading-edge
+    /// motion z_le(t), from their first Fourier coefficients at ω over the period; in
+    /// (−½, 3/2], so ½ marks the natural frequency (METHOD.md §5).
+    pub phase_lag_over_pi: f64,
+    /// St_l = 2 f A0 / U.
+    pub st_leading: f64,
+    /// St_t = 2 f δ_t / U with δ_t the trailing-edge amplitude.
+    pub st_trailing: f64,
+    /// Half the peak-to-peak driving force (z) on the leading edge over F0.
+    #[serde(rename = "drive_force_amplitude_over_F0")]
+    pub drive_force_amplitude_over_f0: f64,
+}
+
+/// Phase θ of a signal x(t) ≈ X cos(ωt − θ) sampled at `t`, from its first Fourier
+/// coefficient Σ x e^{−iωt} = (N X / 2) e^{−iθ}.
+fn phase(samples: impl Iterator<Item = (f64, f64)>, omega: f64) -> f64 {
+    let (mut re, mut im) = (0.0, 0.0);
+    for (t, x) in samples {
+        re += x * (omega * t).cos();
+        im -= x * (omega * t).sin();
+    }
+    -im.atan2(re)
+}
+
+/// Wraps an angle into (−π/2, 3π/2].
+fn wrap_lag(mut a: f64) -> f64 {
+    use std::f64::consts::PI;
+    while a > 1.5 * PI {
+        a -= 2.0 * PI;
+    }
+    while a <= -0.5 * PI {
+        a += 2.0 * PI;
+    }
+    a
 }
 
 /// Splits the rows into whole periods and measures each.
@@ -64,6 +103,16 @@ pub fn per_period(rec: &Recorder, spec: &Spec) -> Vec<PeriodMeasures> {
         let u = -((x_end - x_start) / tau - mean(19));
         let p = mean(14);
         let a = |v: f64| if a0 > 0.0 { v / a0 } else { f64::NAN };
+        let omega = 2.0 * std::f64::consts::PI / tau;
+        let lead = phase(rows.iter().map(|r| (r.values[0], r.values[4])), omega);
+        let deflection = phase(
+            rows.iter()
+                .map(|r| (r.values[0], r.values[7] - r.values[4])),
+            omega,
+        );
+        let lag = wrap_lag(deflection - lead) / std::f64::consts::PI;
+        let freq = 1.0 / tau;
+        let delta_t = half_range(7);
         out.push(PeriodMeasures {
             period: k,
             u_over_u0: u / u0,
@@ -72,6 +121,10 @@ pub fn per_period(rec: &Recorder, spec: &Spec) -> Vec<PeriodMeasures> {
             te_amplitude_over_a0: a(half_range(7)),
             cm_amplitude_over_a0: a(half_range(10)),
             mean_force_over_f0: [mean(11) / f0, mean(12) / f0, mean(13) / f0],
+            phase_lag_over_pi: lag,
+            st_leading: 2.0 * freq * a0 / u,
+            st_trailing: 2.0 * freq * delta_t / u,
+            drive_force_amplitude_over_f0: half_range(15) / f0,
         });
     }
     out
@@ -108,6 +161,10 @@ pub fn build(
             "economy": m(&|p| p.economy),
             "te_amplitude_over_A0": m(&|p| p.te_amplitude_over_a0),
             "cm_amplitude_over_A0": m(&|p| p.cm_amplitude_over_a0),
+            "phase_lag_over_pi": m(&|p| p.phase_lag_over_pi),
+            "st_leading": m(&|p| p.st_leading),
+            "st_trailing": m(&|p| p.st_trailing),
+            "drive_force_amplitude_over_F0": m(&|p| p.drive_force_amplitude_over_f0),
             "mean_force_over_F0": [
                 m(&|p| p.mean_force_over_f0[0]),
                 m(&|p| p.mean_force_over_f0[1]),
@@ -129,10 +186,7 @@ pub fn build(
         }),
         "steady": steady,
         "per_period": periods,
-        "not_yet_computed": [
-            "phase_lag_over_pi", "te_angle", "st_leading", "st_trailing",
-            "drive_force_amplitude_over_F0", "mean moment components"
-        ],
+        "not_yet_computed": ["te_angle", "mean moment components"],
         "timing": {
             "fluid_s": timing.fluid_s,
             "solid_s": timing.solid_s,
@@ -157,6 +211,9 @@ mod tests {
         let spec = Spec::from_overrides(&["actuation.period=40".into()]).unwrap();
         let tau = 40.0;
         let (u, a, p, f) = (0.3, 2.5, 0.7, [0.1, 0.0, -0.2]);
+        let (a0, w_t) = (spec.actuation.amplitude, 2.0 * std::f64::consts::PI / tau);
+        // Deflection d = z_te − z_le = D cos(ωt − 0.3π) behind z_le = A0 cos ωt.
+        let (d_amp, lag) = (1.5, 0.3 * std::f64::consts::PI);
         let mesh = SurfaceMesh {
             triangles: vec![[0, 1, 2]],
             initial: vec![0.0; 18],
@@ -165,7 +222,10 @@ mod tests {
         for step in 1..=120u64 {
             let t = step as f64;
             let mut v = [0.0; 21];
-            v[7] = a * (2.0 * std::f64::consts::PI * t / tau).sin();
+            v[0] = t;
+            v[4] = a0 * (w_t * t).cos();
+            v[7] = v[4] + d_amp * (w_t * t - lag).cos();
+            v[15] = a * (w_t * t).sin();
             v[8] = -u * t;
             v[11..14].copy_from_slice(&f);
             v[14] = p;
@@ -179,11 +239,36 @@ mod tests {
         for m in &periods[1..] {
             assert!((m.u_over_u0 - u / u0).abs() < 1e-12, "{m:?}");
             assert!((m.p_over_p0 - p / (0.5 * u0.powi(3) * w * l)).abs() < 1e-12);
-            assert!((m.te_amplitude_over_a0 - a / spec.actuation.amplitude).abs() < 1e-12);
+            // z_te = A0 cos ωt + D cos(ωt − lag): amplitude |A0 + D e^{−i lag}|, sampled at 40
+            // points per period, so the sampled peak may miss the true one slightly.
+            let te = (a0 * a0 + d_amp * d_amp + 2.0 * a0 * d_amp * lag.cos()).sqrt();
+            assert!(
+                (m.te_amplitude_over_a0 - te / a0).abs() < 5e-3 * te / a0,
+                "{m:?}"
+            );
+            assert!((m.phase_lag_over_pi - 0.3).abs() < 1e-12, "{m:?}");
+            let u_rel = m.u_over_u0 * u0;
+            assert!((m.st_leading - 2.0 * a0 / tau / u_rel).abs() < 1e-12);
+            let f0 = 0.5 * u0 * u0 * w * l;
+            assert!(
+                (m.drive_force_amplitude_over_f0 - a / f0).abs() < 1e-12,
+                "{m:?}"
+            );
             assert!((m.mean_force_over_f0[2] - f[2] / (0.5 * u0 * u0 * w * l)).abs() < 1e-12);
         }
         // The first period starts from its own first sample, one step short of a period.
         assert!((periods[0].u_over_u0 - u / u0 * 39.0 / 40.0).abs() < 1e-12);
         assert_eq!(first_steady(&periods), Some(2));
+    }
+
+    #[test]
+    fn lag_wraps_into_the_documented_range() {
+        use std::f64::consts::PI;
+        for x in [-0.4, 0.0, 0.5, 1.2, 1.5] {
+            for turns in [-2.0, 0.0, 2.0] {
+                let back = wrap_lag(x * PI + turns * PI) / PI;
+                assert!((back - x).abs() < 1e-12, "{x} {turns} -> {back}");
+            }
+        }
     }
 }
