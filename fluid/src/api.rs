@@ -45,21 +45,14 @@ impl FluidSolver {
     /// Builds the fluid of `spec` around a surface of `triangles` over `node_count` nodes
     /// (positions in the global frame: fine units from the coarse box's lower corner).
     ///
-    /// `fluid.levels = 1` gives the fine box alone, periodic. `fluid.levels = 2` (the seed's
-    /// coarse box around it) is refused with [`FluidError::Unsupported`]: the two-level
-    /// coupling is not implemented in this version.
+    /// `fluid.levels = 1` gives the fine box alone, periodic; `fluid.levels = 2` the seed's
+    /// periodic coarse box with the fine box inside (crate::refinement).
     pub fn from_spec(
         spec: &Spec,
         triangles: &[[u32; 3]],
         node_count: usize,
     ) -> Result<Self, FluidError> {
         let f = &spec.fluid;
-        if f.levels != 1 {
-            return Err(FluidError::Unsupported(format!(
-                "fluid.levels = {}: two-level grid refinement is not implemented in this version; set fluid.levels = 1 (the fine box alone, periodic)",
-                f.levels
-            )));
-        }
         let config = LevelConfig {
             dims: f.fine_cells,
             viscosity: f.viscosity / f.density(),
@@ -80,6 +73,10 @@ impl FluidSolver {
             }
         };
         both!(&mut solver, s => s.set_check_interval(f.check_interval));
+        if f.levels == 2 {
+            let offset = f.fine_offset.map(|o| o as usize);
+            both!(&mut solver, s => s.add_coarse_level(f.coarse_cells, offset, f.free_stream, config.memory_limit))?;
+        }
         Ok(solver)
     }
 

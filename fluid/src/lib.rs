@@ -24,4 +24,5 @@ pub mod surface;
 
 pub use api::{FieldSnapshot, FluidSolver};
 pub use error::FluidError;
+pub mod refinement;
 pub mod run;

@@ -5,6 +5,7 @@ use crate::boundary::{bounce_back, refill_swept_nodes, BounceScratch};
 use crate::error::FluidError;
 use crate::level::Level;
 use crate::real::Real;
+use crate::refinement::Refinement;
 use crate::safety;
 use crate::surface::{find_crossings, Crossing};
 use serde::{Deserialize, Serialize};
@@ -43,6 +44,8 @@ pub struct SurfaceSolver<T: Real> {
     scratch: BounceScratch,
     swept: Vec<(usize, [i64; 3], u32, [f64; 3])>,
     last_refilled: usize,
+    /// The coarse level and its coupling when the grid has two levels.
+    refinement: Option<Refinement<T>>,
 }
 
 /// Everything needed to resume a run bit for bit (checkpoints).
@@ -54,6 +57,8 @@ pub struct SolverState {
     pub populations: Vec<f64>,
     /// Surface positions of the last step, if any.
     pub previous: Option<Vec<[f64; 3]>>,
+    /// Coarse level: (steps, raw storage, interface mass imbalance), with two levels.
+    pub coarse: Option<(u64, Vec<f64>, Vec<f64>)>,
 }
 
 impl<T: Real> SurfaceSolver<T> {
@@ -129,7 +134,55 @@ impl<T: Real> SurfaceSolver<T> {
             scratch: BounceScratch::default(),
             swept: Vec::new(),
             last_refilled: 0,
+            refinement: None,
         })
+    }
+
+    /// Adds a coarse level of `coarse_dims` nodes around this (fine) level, whose lower faces sit
+    /// at the even `fine_offset` (fine units) in the coarse box; memory is checked first.
+    /// Call before the first step.
+    pub fn add_coarse_level(
+        &mut self,
+        coarse_dims: [usize; 3],
+        fine_offset: [usize; 3],
+        free_stream: [f64; 3],
+        memory_limit: Option<u128>,
+    ) -> Result<(), FluidError> {
+        let fine = self.level.dims();
+        for a in 0..3 {
+            let lo = fine_offset[a];
+            if !lo.is_multiple_of(2)
+                || !fine[a].is_multiple_of(2)
+                || lo < 4
+                || lo + fine[a] + 4 > 2 * coarse_dims[a]
+            {
+                return Err(FluidError::input(
+                    "fluid grid",
+                    format!("fine box (offset {fine_offset:?}, {fine:?} nodes) must be whole coarse cells inside the coarse box ({coarse_dims:?} nodes) with 2 to spare"),
+                ));
+            }
+        }
+        let fine_bytes = crate::field::Populations::<T>::bytes_for(fine);
+        let limit = memory_limit.map(|m| m.saturating_sub(fine_bytes));
+        safety::check_memory::<T>("coarse level", coarse_dims, limit)?;
+        if self.level.force() != [0.0; 3] {
+            return Err(FluidError::Unsupported(
+                "a body force with two grid levels is not supported; use fluid.levels = 1".into(),
+            ));
+        }
+        self.refinement = Some(Refinement::new(
+            coarse_dims,
+            fine,
+            fine_offset,
+            self.level.viscosity(),
+            free_stream,
+        ));
+        Ok(())
+    }
+
+    /// The coarse level and coupling, if any.
+    pub fn refinement(&self) -> Option<&Refinement<T>> {
+        self.refinement.as_ref()
     }
 
     /// Sets how often (in steps) the flow is scanned for NaN and Mach > 0.3; 0 disables.
@@ -225,7 +278,11 @@ impl<T: Real> SurfaceSolver<T> {
             ),
             None => 0,
         };
-        // 3. Collide and stream every node (periodic halo inside).
+        // 3. Collide and stream every node (periodic halo inside); with two levels the coarse
+        //    level steps every other fine step and the interface is exchanged around it.
+        if let Some(r) = &mut self.refinement {
+            r.before_fine(&self.level);
+        }
         self.level.stream_collide();
         // 4. Bounce-back on cut links, momentum exchange to the surface nodes.
         bounce_back(
@@ -236,12 +293,18 @@ impl<T: Real> SurfaceSolver<T> {
             &mut self.forces,
             &mut self.scratch,
         );
+        if let Some(r) = &mut self.refinement {
+            r.after_fine(&mut self.level);
+        }
         match &mut self.previous {
             Some(p) => p.copy_from_slice(&self.local),
             None => self.previous = Some(self.local.clone()),
         }
         if self.check_every > 0 && self.level.steps().is_multiple_of(self.check_every) {
             safety::check_flow(&self.level, "fine")?;
+            if let Some(r) = &self.refinement {
+                safety::check_flow(r.coarse(), "coarse")?;
+            }
         }
         Ok(&self.forces)
     }
@@ -258,6 +321,7 @@ impl<T: Real> SurfaceSolver<T> {
                 .map(|v| v.to_f64())
                 .collect(),
             previous: self.previous.clone(),
+            coarse: self.refinement.as_ref().map(|r| r.state()),
         }
     }
 
@@ -272,6 +336,23 @@ impl<T: Real> SurfaceSolver<T> {
                     self.level.populations().raw().len()
                 ),
             ));
+        }
+        match (&mut self.refinement, &state.coarse) {
+            (Some(r), Some(c)) => {
+                if !r.restore(c) {
+                    return Err(FluidError::input(
+                        "checkpoint",
+                        "coarse level does not match this grid",
+                    ));
+                }
+            }
+            (None, None) => {}
+            _ => {
+                return Err(FluidError::input(
+                    "checkpoint",
+                    "number of grid levels does not match",
+                ))
+            }
         }
         self.previous = state.previous.clone();
         Ok(())

@@ -99,8 +99,10 @@ fn bad_inputs_exit_2_naming_the_field() {
             "fluid.levels=2",
             "--set",
             "fluid.coarse_cells=[100, 100, 150]",
+            "--set",
+            "fluid.body_force=[1e-6, 0.0, 0.0]",
         ],
-        "fluid.levels = 2",
+        "body force with two grid levels",
     );
     // A missing spec file and an existing output folder.
     let o = Command::new(BIN)
@@ -196,4 +198,35 @@ fn bench_quick_json_has_the_issue_keys() {
         .find(|c| c["case"] == "periodic_box" && c["precision"] == "f32")
         .unwrap();
     assert_eq!(f32_box["bytes_per_cell_update"].as_u64(), Some(152));
+}
+
+#[test]
+fn two_level_standalone_run_completes() {
+    let dir = tempfile::tempdir().unwrap();
+    let (code, err) = run_with(
+        dir.path(),
+        SMALL,
+        &[
+            "--set",
+            "fluid.levels=2",
+            "--set",
+            "fluid.coarse_cells=[40, 24, 24]",
+            "--set",
+            "fluid.fine_offset=[8.0, 8.0, 8.0]",
+            "--set",
+            "fluid.standalone.position=[40.0, 24.0, 24.0]",
+        ],
+    );
+    assert_eq!(code, 0, "{err}");
+    let csv = std::fs::read_to_string(dir.path().join("out/forces.csv")).unwrap();
+    let fx: f64 = csv
+        .lines()
+        .last()
+        .unwrap()
+        .split(',')
+        .nth(2)
+        .unwrap()
+        .parse()
+        .unwrap();
+    assert!(fx > 0.0, "{csv}");
 }

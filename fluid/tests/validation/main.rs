@@ -6,4 +6,5 @@ mod cli;
 mod common;
 mod galilean;
 mod kernels;
+mod refinement;
 mod taylor_green;

@@ -251,14 +251,17 @@ impl FluidSpec {
         }
         let (lo, hi) = self.standalone_envelope(spec);
         let box_lo = self.fine_origin();
+        // With two levels the outer two fine layers are the interface's ghost layers.
+        let spare = if self.levels == 2 { 4.0 } else { 2.0 };
         for a in 0..3 {
             let box_hi = box_lo[a] + self.fine_cells[a] as f64 - 1.0;
-            if lo[a] < box_lo[a] + 2.0 || hi[a] > box_hi - 2.0 {
+            if lo[a] < box_lo[a] + spare || hi[a] > box_hi - spare {
                 return Err(SpecError::invalid(
                     "fluid.standalone.position",
                     format!(
-                        "the {} must stay inside the fine box with 2 nodes to spare: along {} it reaches {:.2}..{:.2}, the fine nodes span {:.2}..{:.2}",
+                        "the {} must stay inside the fine box with {} nodes to spare: along {} it reaches {:.2}..{:.2}, the fine nodes span {:.2}..{:.2}",
                         s.body.as_str(),
+                        spare,
                         AXES[a],
                         lo[a],
                         hi[a],
