@@ -158,12 +158,24 @@ pub fn execute(req: RunRequest, stop: &AtomicBool) -> Result<Outcome, AppError> 
         Slaves::Processes { fluid, solid } => {
             let session = IpcSession::new(&req.run_id)
                 .map_err(|e| AppError::Output(format!("cannot start iceoryx2: {e}")))?;
+            let fresh_work = !out.work.exists();
+            let dirs = if req.spec.run.field_interval > 0 {
+                let dirs = [Role::Fluid, Role::Solid].map(|r| out.work.join(r.name()));
+                for d in &dirs {
+                    std::fs::create_dir_all(d)
+                        .map_err(|e| AppError::Output(format!("{}: {e}", d.display())))?;
+                }
+                Some(dirs)
+            } else {
+                None
+            };
+            let dir = |k: usize| dirs.as_ref().map(|d| d[k].as_path());
             let result = (|| {
                 let fluid = session
-                    .launch(Role::Fluid, &fluid, &req.spec, timeout)
+                    .launch(Role::Fluid, &fluid, &req.spec, timeout, dir(0))
                     .map_err(|e| launch_error(Role::Fluid, "instantiate", e))?;
                 let solid = session
-                    .launch(Role::Solid, &solid, &req.spec, timeout)
+                    .launch(Role::Solid, &solid, &req.spec, timeout, dir(1))
                     .map_err(|e| launch_error(Role::Solid, "instantiate", e))?;
                 let mut master = Master::new(fluid, solid, substeps);
                 let result = drive(&mut master, &req, &out, "iceoryx2", stop);
@@ -175,6 +187,10 @@ pub fn execute(req: RunRequest, stop: &AtomicBool) -> Result<Outcome, AppError> 
             })();
             // Every child is reaped by now, so iceoryx2 sees the dead ones as dead.
             session.clean_dead_nodes();
+            // A failed fresh run leaves nothing, unless a checkpoint to resume from.
+            if result.is_err() && fresh_work && !out.checkpoint().exists() {
+                let _ = std::fs::remove_dir_all(&out.work);
+            }
             result
         }
     }

@@ -6,12 +6,14 @@
 //! coordinator, which then checkpoints and stops the children in order. A child that loses
 //! the coordinator exits by itself (see `shared::protocol::server`).
 
-use shared::protocol::{ENV_PROTOCOL_VERSION, ENV_SERVICE_PREFIX, PROTOCOL_VERSION};
+use shared::protocol::{
+    ENV_OUTPUT_DIR, ENV_PROTOCOL_VERSION, ENV_SERVICE_PREFIX, PROTOCOL_VERSION,
+};
 use shared::slave::Role;
 use std::collections::VecDeque;
 use std::io::{BufRead, BufReader};
 use std::os::unix::process::{CommandExt, ExitStatusExt};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, ExitStatus, Stdio};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
@@ -96,14 +98,20 @@ pub struct SlaveProcess {
 }
 
 impl SlaveProcess {
-    /// Starts `command` for `role` with the service prefix in its environment. Its stderr is
-    /// forwarded line by line, prefixed with the role, and the last lines are kept.
+    /// Starts `command` for `role` with the service prefix (and, if given, its output
+    /// directory) in its environment. Its stderr is forwarded line by line, prefixed with the
+    /// role, and the last lines are kept.
     pub fn spawn(
         role: Role,
         command: &SlaveCommand,
         service_prefix: &str,
+        output_dir: Option<&Path>,
     ) -> Result<SlaveProcess, LaunchError> {
-        let mut child = Command::new(&command.program)
+        let mut cmd = Command::new(&command.program);
+        if let Some(dir) = output_dir {
+            cmd.env(ENV_OUTPUT_DIR, dir);
+        }
+        let mut child = cmd
             .args(&command.args)
             .env(ENV_SERVICE_PREFIX, service_prefix)
             .env(ENV_PROTOCOL_VERSION, PROTOCOL_VERSION.to_string())
@@ -302,7 +310,7 @@ mod tests {
                 "echo first >&2; echo last words >&2; exit 3".into(),
             ],
         };
-        let mut p = SlaveProcess::spawn(Role::Fluid, &cmd, "flexswim/test/fluid").unwrap();
+        let mut p = SlaveProcess::spawn(Role::Fluid, &cmd, "flexswim/test/fluid", None).unwrap();
         assert!(p.wait_exit(Duration::from_secs(10)).is_some());
         let report = p.report();
         assert!(report.contains("exited with code 3"), "{report}");

@@ -491,3 +491,21 @@ fn python_structural_model_plugs_in() {
     assert_eq!(n, 80);
     assert_nothing_left(&id);
 }
+
+/// With `run.field_interval` > 0 each slave gets an output directory inside the work
+/// directory, published with the results as `<DIR>/<role>/`.
+#[test]
+fn slave_output_directories_are_published() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let id = unique_run_id("slave-dirs");
+    let mut args = process_args(&out, &id, SHORT, "");
+    args.extend(["--set".into(), "run.field_interval=10".into()]);
+    let o = coordinator(&args);
+    assert!(o.status.success(), "{}", stderr_of(&o));
+    for role in ["fluid", "solid"] {
+        let text = String::from_utf8(read(out.join(role).join(format!("{role}.txt")))).unwrap();
+        assert_eq!(text, "written by the test-double slave\n");
+    }
+    assert_nothing_left(&id);
+}

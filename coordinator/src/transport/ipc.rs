@@ -69,14 +69,16 @@ impl IpcSession {
         &self.run_id
     }
 
-    /// Creates `role`'s services, starts `command`, waits for it to announce itself and
-    /// instantiates it with `spec`. Each wait is bounded by `timeout`.
+    /// Creates `role`'s services, starts `command` (telling it `output_dir`, if any), waits
+    /// for it to announce itself and instantiates it with `spec`. Each wait is bounded by
+    /// `timeout`.
     pub fn launch(
         &self,
         role: Role,
         command: &SlaveCommand,
         spec: &Spec,
         timeout: Duration,
+        output_dir: Option<&std::path::Path>,
     ) -> Result<IpcSlave, SlaveError> {
         let names = ServiceNames::new(&self.run_id, role.name());
         let service_name = |s: &str| ServiceName::new(s).map_err(ipc_err("service name"));
@@ -116,7 +118,7 @@ impl IpcSession {
             .listener_builder()
             .create()
             .map_err(ipc_err("create listener"))?;
-        let process = SlaveProcess::spawn(role, command, &names.prefix)
+        let process = SlaveProcess::spawn(role, command, &names.prefix, output_dir)
             .map_err(|e| SlaveError::BadInput(e.to_string()))?;
         let mut slave = IpcSlave {
             role,

@@ -17,4 +17,6 @@ pub use lifecycle::{LifecycleError, LifecycleState};
 pub use messages::{
     diag, MessageKind, RequestHeader, ResponseHeader, Status, DIAGNOSTIC_SLOTS, PROTOCOL_VERSION,
 };
-pub use naming::{ServiceNames, ENV_PROTOCOL_VERSION, ENV_SERVICE_PREFIX, SERVICE_ROOT};
+pub use naming::{
+    ServiceNames, ENV_OUTPUT_DIR, ENV_PROTOCOL_VERSION, ENV_SERVICE_PREFIX, SERVICE_ROOT,
+};

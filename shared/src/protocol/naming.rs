@@ -12,6 +12,12 @@ pub const ENV_SERVICE_PREFIX: &str = "FLEXSWIM_SERVICE_PREFIX";
 /// check happens in `Instantiate`).
 pub const ENV_PROTOCOL_VERSION: &str = "FLEXSWIM_PROTOCOL_VERSION";
 
+/// Environment variable naming a directory where a slave may write its own output files
+/// (e.g. the fluid's VTK field snapshots every `run.field_interval` steps). It lies inside
+/// the run's work directory and is published with the results; set only when
+/// `run.field_interval` > 0.
+pub const ENV_OUTPUT_DIR: &str = "FLEXSWIM_OUTPUT_DIR";
+
 /// The three service names one slave uses.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ServiceNames {

@@ -4,7 +4,9 @@
 //! `flexswim-test-slave --role fluid|solid [--step-delay-ms N] [--protocol-version V]
 //! [--substeps N] [--tag WORD]` — the delay slows each step so fault tests can signal it
 //! mid-run; `--protocol-version` and `--substeps` make it misbehave on purpose; `--tag` is
-//! ignored (it lets tests find the process with `pgrep -f`).
+//! ignored (it lets tests find the process with `pgrep -f`). When the coordinator gives it an
+//! output directory (`FLEXSWIM_OUTPUT_DIR`), it writes `<role>.txt` there, so tests can check
+//! that slave outputs are published with the results.
 
 use coordinator::testing::{TestFluid, TestSolid};
 use shared::protocol::server::{serve, ServeOptions};
@@ -37,6 +39,12 @@ fn main() {
     let mut options = ServeOptions::from_env(role).unwrap_or_else(|e| fail(&e.to_string()));
     if let Some(v) = version {
         options.protocol_version = v;
+    }
+    if let Ok(dir) = std::env::var(shared::protocol::ENV_OUTPUT_DIR) {
+        let file = std::path::Path::new(&dir).join(format!("{role}.txt"));
+        if let Err(e) = std::fs::write(&file, "written by the test-double slave\n") {
+            fail(&format!("{}: {e}", file.display()));
+        }
     }
     let result = match role {
         Role::Fluid => serve(&options, |spec| {
