@@ -195,6 +195,8 @@ where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
+    // iceoryx2 warns that it runs without a config file; only its errors matter here.
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
     let cli = match Cli::try_parse_from(args) {
         Ok(c) => c,
         Err(e) => {
