@@ -217,7 +217,11 @@ where
     };
     let stop = Arc::new(AtomicBool::new(false));
     for sig in [signal_hook::consts::SIGINT, signal_hook::consts::SIGTERM] {
-        if let Err(e) = signal_hook::flag::register(sig, Arc::clone(&stop)) {
+        // A second signal while the first is being handled ends the process at once (exit 1);
+        // orphaned slaves then exit by themselves. Registered first, so it sees the flag as
+        // the first signal left it.
+        let hard = signal_hook::flag::register_conditional_shutdown(sig, 1, Arc::clone(&stop));
+        if let Err(e) = hard.and_then(|_| signal_hook::flag::register(sig, Arc::clone(&stop))) {
             eprintln!("coordinator: cannot install the signal handler: {e}");
             return 1;
         }
