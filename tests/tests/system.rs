@@ -509,3 +509,50 @@ fn slave_output_directories_are_published() {
     }
     assert_nothing_left(&id);
 }
+
+/// The C header for foreign slaves (`coordinator/include/flexswim_protocol.h`) declares the
+/// headers with the Rust layout: gcc checks every size and field offset, taken from the Rust
+/// types here, with `_Static_assert`.
+#[test]
+fn c_header_matches_the_rust_layout() {
+    use shared::protocol::{RequestHeader, ResponseHeader, PROTOCOL_VERSION};
+    use std::mem::{offset_of, size_of};
+    let header = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../coordinator/include/flexswim_protocol.h"
+    );
+    let mut c = format!("#include <stddef.h>\n#include \"{header}\"\n");
+    let mut check = |expr: String, value: usize| {
+        c.push_str(&format!("_Static_assert({expr} == {value}, \"{expr}\");\n"));
+    };
+    check(
+        "sizeof(flexswim_request_header)".into(),
+        size_of::<RequestHeader>(),
+    );
+    check(
+        "sizeof(flexswim_response_header)".into(),
+        size_of::<ResponseHeader>(),
+    );
+    check(
+        "FLEXSWIM_PROTOCOL_VERSION".into(),
+        PROTOCOL_VERSION as usize,
+    );
+    macro_rules! fields {
+        ($ty:ty, $c:literal: $($f:ident),*) => {
+            $(check(format!("offsetof({}, {})", $c, stringify!($f)), offset_of!($ty, $f));)*
+        };
+    }
+    fields!(RequestHeader, "flexswim_request_header": protocol_version, kind, step, time,
+        offset, total_len, node_count, triangle_count);
+    fields!(ResponseHeader, "flexswim_response_header": protocol_version, kind, status,
+        substeps, step, offset, total_len, compute_ns, node_count, triangle_count, diagnostics);
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("layout.c");
+    std::fs::write(&file, c).unwrap();
+    let o = Command::new("gcc")
+        .args(["-std=c11", "-fsyntax-only", "-Wall", "-Werror"])
+        .arg(&file)
+        .output()
+        .expect("gcc runs");
+    assert!(o.status.success(), "{}", stderr_of(&o));
+}
