@@ -34,6 +34,14 @@ enum Command {
     Modal(ModalArgs),
     /// Cost of one substep for the spec's plate and a 4× finer lattice.
     Bench(BenchArgs),
+    /// Calibrates swimmer.sloped_edge_factor of a trapezoid against the Kirchhoff plate.
+    Calibrate(CalibrateArgs),
+}
+
+#[derive(Debug, Args)]
+struct CalibrateArgs {
+    #[command(flatten)]
+    spec: SpecArgs,
 }
 
 #[derive(Debug, Args)]
@@ -169,6 +177,7 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
         Command::Run(a) => cmd_run(a),
         Command::Modal(a) => cmd_modal(a),
         Command::Bench(a) => cmd_bench(a),
+        Command::Calibrate(a) => cmd_calibrate(a),
     }
 }
 
@@ -403,6 +412,24 @@ fn cmd_bench(a: BenchArgs) -> Result<(), Failure> {
         "{}",
         serde_json::to_string_pretty(&results).map_err(runtime)?
     );
+    Ok(())
+}
+
+fn cmd_calibrate(a: CalibrateArgs) -> Result<(), Failure> {
+    let spec = load_spec(&a.spec)?;
+    if spec.swimmer.shape != shared::spec::Shape::Trapezoid {
+        return Err(input(anyhow::anyhow!(
+            "swimmer.shape: calibrate needs a trapezoid, got rectangle"
+        )));
+    }
+    let (factor, before, after) = statics::calibrate_sloped_edges(&spec).map_err(classify)?;
+    let out = serde_json::json!({
+        "sloped_edge_factor": factor,
+        "tip_error_with_factor_1": before,
+        "tip_error_calibrated": after,
+        "reference": "Kirchhoff plate, Ritz 14 x 7, end line load alpha = 0.03",
+    });
+    println!("{}", serde_json::to_string_pretty(&out).map_err(runtime)?);
     Ok(())
 }
 

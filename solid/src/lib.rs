@@ -32,6 +32,7 @@ pub mod diagnostics;
 pub mod error;
 pub mod forces;
 pub mod integrate;
+pub mod kirchhoff;
 pub mod lattice;
 pub mod loads;
 pub mod modal;

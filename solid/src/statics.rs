@@ -2,7 +2,8 @@
 //! with the leading edge clamped (held in x, y, z), dashpots off and a global viscous damping
 //! c = 2 ω1 (critical for the first bending mode, ω1 from [`crate::modal`]), run until the
 //! largest out-of-balance force on a free node, F_s + F_b + F_M, is below `tolerance` × the
-//! load scale.
+//! load scale (or the round-off floor 100 ε k_s L, whichever is larger; the result reports the
+//! tolerance used).
 //!
 //! Loads: an end line load of total P = α EI̅ / L_f² spread over the trailing-edge nodes by
 //! their edge share (α = P L²/EI̅ of seed eq. 37, with L the free length L_f beyond the clamp
@@ -53,17 +54,8 @@ pub fn mean_free_rigidity(plate: &Plate) -> f64 {
     ei * mean_cube
 }
 
-/// The taper ratio a recovered from the nodal thickness (b at x=0 over b at x=L of eq. 28).
 fn plate_taper(plate: &Plate) -> f64 {
-    let l = plate.lattice();
-    // b(x)/b̄ = 2/(a+1) (a − (a−1) x/L) is linear: fit two nodes of different x.
-    let (i, j) = (0usize, l.len() - 1);
-    let (x0, x1) = (l.rest[i][0], l.rest[j][0]);
-    let (t0, t1) = (l.thickness[i], l.thickness[j]);
-    let slope = (t1 - t0) / (x1 - x0);
-    let b_le = t0 - slope * x0;
-    let b_te = b_le + slope * l.length;
-    b_le / b_te
+    plate.lattice().taper_ratio
 }
 
 /// Solves for the static shape under a tip load α and/or a constant moment of radius
@@ -87,6 +79,38 @@ pub fn solve(
         }
     }
     let moment = moment_radius.map(|r| ei_bar / (r * lf)).unwrap_or(0.0);
+    let rows = plate.lattice().trailing_edge.len().max(1) as f64;
+    // Force scale: the load per trailing-edge node, or the moment's force M/(N_r Δs).
+    let scale = (p / rows)
+        .abs()
+        .max(moment.abs() / (rows * plate.lattice().spacing));
+    let (iterations, residual, tolerance) =
+        solve_loads(plate, &loads, moment, scale, tolerance, max_iterations)?;
+    let tip = crate::diagnostics::trailing_edge_z(plate);
+    let length = plate.lattice().length;
+    Ok(StaticResult {
+        iterations,
+        residual,
+        tolerance,
+        tip_deflection_over_length: tip / length,
+        tip_deflection_over_free_length: tip / lf,
+        tip_load: p,
+        moment,
+        mean_rigidity: ei_bar,
+        free_length: lf,
+    })
+}
+
+/// Static equilibrium under constant nodal `loads` and a constant internal moment `moment`:
+/// returns (substeps, residual ÷ `scale`, tolerance used). The plate is left relaxed.
+pub fn solve_loads(
+    plate: &mut Plate,
+    loads: &[[f64; 3]],
+    moment: f64,
+    scale: f64,
+    tolerance: f64,
+    max_iterations: u64,
+) -> Result<(u64, f64, f64), SolidError> {
     // Clamp: held in x, fixed in y and z.
     let mut config = plate.config().clone();
     config.kinematics = Kinematics {
@@ -98,13 +122,12 @@ pub fn solve(
     let omega1 = modal::bending_modes(plate.lattice(), 1).omega[0];
     config.damping = 2.0 * omega1;
     let mut relaxed = Plate::new(plate.lattice().clone(), *plate.constants(), config);
-    relaxed.set_external_nodal_forces(&loads)?;
-    // Force scale: the load per trailing-edge node, or the moment's force M/(N_r Δs).
-    let rows = plate.lattice().trailing_edge.len().max(1) as f64;
-    let scale = (p / rows)
-        .abs()
-        .max(moment.abs() / (rows * plate.lattice().spacing));
+    relaxed.set_external_nodal_forces(loads)?;
     let scale = if scale > 0.0 { scale } else { 1.0 };
+    // Positions are stored to a relative ε, so stiff springs leave out-of-balance forces of
+    // order ε k_s L that no iteration removes: stop there if the tolerance asks for less.
+    let floor = 100.0 * f64::EPSILON * plate.constants().stretch_stiffness * plate.lattice().length;
+    let tolerance = tolerance.max(floor / scale);
     let check_every = 200;
     let mut residual = f64::INFINITY;
     let mut it = 0;
@@ -114,7 +137,9 @@ pub fn solve(
         }
         it += check_every;
         residual = out_of_balance(&relaxed) / scale;
-        if !residual.is_finite() {
+        // Relaxation only shrinks the residual; growth by 10⁶ over the load means the explicit
+        // step is unstable for these stiffnesses.
+        if !residual.is_finite() || residual > 1e6 {
             return Err(SolidError::Unstable {
                 substep: it,
                 node: 0,
@@ -131,20 +156,60 @@ pub fn solve(
             tolerance,
         });
     }
-    let tip = crate::diagnostics::trailing_edge_z(&relaxed);
-    let length = plate.lattice().length;
     *plate = relaxed;
-    Ok(StaticResult {
-        iterations: it,
-        residual,
-        tolerance,
-        tip_deflection_over_length: tip / length,
-        tip_deflection_over_free_length: tip / lf,
-        tip_load: p,
-        moment,
-        mean_rigidity: ei_bar,
-        free_length: lf,
-    })
+    Ok((it, residual, tolerance))
+}
+
+/// Nodal forces of a uniform pressure `p` in +z: p times each node's cell area in the plate.
+pub fn pressure_loads(plate: &Plate, p: f64) -> Vec<[f64; 3]> {
+    let l = plate.lattice();
+    let sigma = plate.constants().areal_density;
+    (0..l.len())
+        .map(|v| {
+            let area = l.mass[v] / (sigma * l.thickness[v]);
+            [0.0, 0.0, p * area]
+        })
+        .collect()
+}
+
+/// Calibrates `swimmer.sloped_edge_factor` of a trapezoid (seed §2.2.2): the factor on the
+/// sloped-edge bending units for which the centre-line tip deflection under a small end line
+/// load (α = 0.03) equals the Kirchhoff plate's ([`crate::kirchhoff`], 14 × 7 trial
+/// functions). Secant iteration on ln(factor) to 0.1 %; returns (factor, relative tip error
+/// with the factor 1, relative tip error at the result).
+pub fn calibrate_sloped_edges(spec: &shared::Spec) -> Result<(f64, f64, f64), SolidError> {
+    let tip_error = |factor: f64| -> Result<f64, SolidError> {
+        let mut s = spec.clone();
+        s.swimmer.sloped_edge_factor = factor;
+        s.actuation.kind = shared::spec::ActuationKind::None;
+        let mut p = Plate::from_spec(&s)?;
+        let r = solve(&mut p, 0.03, None, 1e-7, 5_000_000)?;
+        let reference = crate::kirchhoff::TrapezoidPlate {
+            length: s.swimmer.length,
+            leading_width: s.swimmer.leading_width(),
+            trailing_width: s.swimmer.trailing_width(),
+            rigidity: p.constants().plate_rigidity,
+            poisson: crate::pipeline::POISSON_RATIO,
+        }
+        .solve(r.tip_load, 0.0, 14, 7);
+        let cl = crate::diagnostics::centreline(&p);
+        let tip = cl.last().expect("a centre line");
+        Ok(tip.z / reference.deflection(tip.x, 0.0) - 1.0)
+    };
+    let e_one = tip_error(1.0)?;
+    let (mut x0, mut e0) = (0.0f64, e_one);
+    let (mut x1, mut e1) = (4f64.ln(), tip_error(4.0)?);
+    for _ in 0..12 {
+        if e1.abs() < 1e-3 {
+            break;
+        }
+        // Factors between 1/4 and 12 (beyond, the edge units would set the stable time step).
+        let x2 = (x1 - e1 * (x1 - x0) / (e1 - e0)).clamp(-(4f64.ln()), 12f64.ln());
+        (x0, e0) = (x1, e1);
+        x1 = x2;
+        e1 = tip_error(x1.exp())?;
+    }
+    Ok((x1.exp(), e_one, e1))
 }
 
 /// Largest |F_s + F_b + F_M| (without the relaxation damping) over the free nodes.

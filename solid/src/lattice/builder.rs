@@ -51,6 +51,8 @@ pub struct Lattice {
     pub width_trailing: f64,
     /// Plate area (sum of triangle areas).
     pub area: f64,
+    /// Taper ratio a of eq. (28).
+    pub taper_ratio: f64,
     /// Rest positions (the plate in the plane z = 0, leading edge near x = 0).
     pub rest: Vec<[f64; 3]>,
     /// Nodal masses.
@@ -320,6 +322,7 @@ impl Lattice {
             width_leading: width_of(-ds, 0.5 * ds),
             width_trailing: width_of(length - 0.5 * ds, length + ds),
             area: tri_area * triangles.len() as f64,
+            taper_ratio: shape.taper_ratio,
             rest,
             mass,
             thickness,
