@@ -13,7 +13,7 @@ use crate::testing::{TestFluid, TestSolid};
 use crate::transport::{IpcSession, SlaveLink, ThreadSlave};
 use serde::{Deserialize, Serialize};
 use shared::protocol::diag;
-use shared::slave::{Role, SlaveError};
+use shared::slave::{Role, Slave, SlaveError, SlaveFactory};
 use shared::Spec;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -31,6 +31,14 @@ pub enum Slaves {
     },
     /// The test doubles of [`crate::testing`], each in a thread of this process.
     InProcessTestDoubles,
+    /// Models an embedding program builds and passes to [`execute_in_process`]; the names
+    /// are recorded in the summary and checkpoints.
+    InProcess {
+        /// Name of the fluid model.
+        fluid: String,
+        /// Name of the solid model.
+        solid: String,
+    },
 }
 
 /// How to launch and supervise a run (stored in checkpoints, so `resume` repeats it).
@@ -118,6 +126,23 @@ fn launch_error(role: Role, phase: &'static str, source: SlaveError) -> AppError
 
 /// Runs `req` to the end, to an interruption (`stop` set) or to a fault.
 pub fn execute(req: RunRequest, stop: &AtomicBool) -> Result<Outcome, AppError> {
+    match req.plan.slaves.clone() {
+        Slaves::InProcessTestDoubles => execute_in_process(
+            &req,
+            Box::new(|s: &Spec| Ok(TestFluid::new(s, Duration::ZERO))),
+            Box::new(|s: &Spec| TestSolid::new(s, None, Duration::ZERO)),
+            stop,
+        ),
+        Slaves::Processes { fluid, solid } => execute_processes(&req, &fluid, &solid, stop),
+        Slaves::InProcess { fluid, solid } => Err(AppError::BadInput(format!(
+            "the in-process models {fluid:?} and {solid:?} are built by the program that \
+             embeds the coordinator: it calls app::execute_in_process"
+        ))),
+    }
+}
+
+/// The output directories of `req`, after checking that the run may write them.
+fn prepare(req: &RunRequest) -> Result<OutputDir, AppError> {
     let out = OutputDir::new(&req.out);
     if out.target.exists() {
         return Err(AppError::BadInput(format!(
@@ -132,68 +157,75 @@ pub fn execute(req: RunRequest, stop: &AtomicBool) -> Result<Outcome, AppError> 
             out.target.display()
         )));
     }
-    let timeout = Duration::from_secs_f64(req.plan.timeout_s);
-    let substeps = req.spec.run.substeps;
-    match req.plan.slaves.clone() {
-        Slaves::InProcessTestDoubles => {
-            let fluid = ThreadSlave::instantiate(
-                Role::Fluid,
-                &req.spec,
-                Box::new(|s: &Spec| Ok(TestFluid::new(s, Duration::ZERO))),
-            )
-            .map_err(|e| launch_error(Role::Fluid, "instantiate", e))?;
-            let solid = ThreadSlave::instantiate(
-                Role::Solid,
-                &req.spec,
-                Box::new(|s: &Spec| TestSolid::new(s, None, Duration::ZERO)),
-            )
-            .map_err(|e| launch_error(Role::Solid, "instantiate", e))?;
-            let mut master = Master::new(fluid, solid, substeps);
-            let result = drive(&mut master, &req, &out, "in-process", stop);
-            if result.is_err() {
-                master.abort();
-            }
-            result
-        }
-        Slaves::Processes { fluid, solid } => {
-            let session = IpcSession::new(&req.run_id)
-                .map_err(|e| AppError::Output(format!("cannot start iceoryx2: {e}")))?;
-            let fresh_work = !out.work.exists();
-            let dirs = if req.spec.run.field_interval > 0 {
-                let dirs = [Role::Fluid, Role::Solid].map(|r| out.work.join(r.name()));
-                for d in &dirs {
-                    std::fs::create_dir_all(d)
-                        .map_err(|e| AppError::Output(format!("{}: {e}", d.display())))?;
-                }
-                Some(dirs)
-            } else {
-                None
-            };
-            let dir = |k: usize| dirs.as_ref().map(|d| d[k].as_path());
-            let result = (|| {
-                let fluid = session
-                    .launch(Role::Fluid, &fluid, &req.spec, timeout, dir(0))
-                    .map_err(|e| launch_error(Role::Fluid, "instantiate", e))?;
-                let solid = session
-                    .launch(Role::Solid, &solid, &req.spec, timeout, dir(1))
-                    .map_err(|e| launch_error(Role::Solid, "instantiate", e))?;
-                let mut master = Master::new(fluid, solid, substeps);
-                let result = drive(&mut master, &req, &out, "iceoryx2", stop);
-                if result.is_err() {
-                    // Stop the survivor and reap both before anything is cleaned.
-                    master.abort();
-                }
-                result
-            })();
-            // Every child is reaped by now, so iceoryx2 sees the dead ones as dead.
-            session.clean_dead_nodes();
-            // A failed fresh run leaves nothing, unless a checkpoint to resume from.
-            if result.is_err() && fresh_work && !out.checkpoint().exists() {
-                let _ = std::fs::remove_dir_all(&out.work);
-            }
-            result
-        }
+    Ok(out)
+}
+
+/// Runs `req` with the models built by `fluid` and `solid`, each in a thread of this process
+/// (the in-process transport; also the entry point for embedding the coordinator).
+pub fn execute_in_process<F: Slave + 'static, S: Slave + 'static>(
+    req: &RunRequest,
+    fluid: SlaveFactory<F>,
+    solid: SlaveFactory<S>,
+    stop: &AtomicBool,
+) -> Result<Outcome, AppError> {
+    let out = prepare(req)?;
+    let fluid = ThreadSlave::instantiate(Role::Fluid, &req.spec, fluid)
+        .map_err(|e| launch_error(Role::Fluid, "instantiate", e))?;
+    let solid = ThreadSlave::instantiate(Role::Solid, &req.spec, solid)
+        .map_err(|e| launch_error(Role::Solid, "instantiate", e))?;
+    let mut master = Master::new(fluid, solid, req.spec.run.substeps);
+    let result = drive(&mut master, req, &out, "in-process", stop);
+    if result.is_err() {
+        master.abort();
     }
+    result
+}
+
+/// Runs `req` with `fluid` and `solid` as child processes over iceoryx2.
+pub fn execute_processes(
+    req: &RunRequest,
+    fluid: &SlaveCommand,
+    solid: &SlaveCommand,
+    stop: &AtomicBool,
+) -> Result<Outcome, AppError> {
+    let out = prepare(req)?;
+    let timeout = Duration::from_secs_f64(req.plan.timeout_s);
+    let session = IpcSession::new(&req.run_id)
+        .map_err(|e| AppError::Output(format!("cannot start iceoryx2: {e}")))?;
+    let fresh_work = !out.work.exists();
+    let dirs = if req.spec.run.field_interval > 0 {
+        let dirs = [Role::Fluid, Role::Solid].map(|r| out.work.join(r.name()));
+        for d in &dirs {
+            std::fs::create_dir_all(d)
+                .map_err(|e| AppError::Output(format!("{}: {e}", d.display())))?;
+        }
+        Some(dirs)
+    } else {
+        None
+    };
+    let dir = |k: usize| dirs.as_ref().map(|d| d[k].as_path());
+    let result = (|| {
+        let fluid = session
+            .launch(Role::Fluid, fluid, &req.spec, timeout, dir(0))
+            .map_err(|e| launch_error(Role::Fluid, "instantiate", e))?;
+        let solid = session
+            .launch(Role::Solid, solid, &req.spec, timeout, dir(1))
+            .map_err(|e| launch_error(Role::Solid, "instantiate", e))?;
+        let mut master = Master::new(fluid, solid, req.spec.run.substeps);
+        let result = drive(&mut master, req, &out, "iceoryx2", stop);
+        if result.is_err() {
+            // Stop the survivor and reap both before anything is cleaned.
+            master.abort();
+        }
+        result
+    })();
+    // Every child is reaped by now, so iceoryx2 sees the dead ones as dead.
+    session.clean_dead_nodes();
+    // A failed fresh run leaves nothing, unless a checkpoint to resume from.
+    if result.is_err() && fresh_work && !out.checkpoint().exists() {
+        let _ = std::fs::remove_dir_all(&out.work);
+    }
+    result
 }
 
 fn commands_json(plan: &LaunchPlan) -> serde_json::Value {
@@ -204,6 +236,9 @@ fn commands_json(plan: &LaunchPlan) -> serde_json::Value {
         Slaves::InProcessTestDoubles => serde_json::json!({
             "fluid": "test double (coordinator::testing::TestFluid)",
             "solid": "test double (coordinator::testing::TestSolid)"
+        }),
+        Slaves::InProcess { fluid, solid } => serde_json::json!({
+            "fluid": fluid, "solid": solid
         }),
     }
 }
@@ -324,4 +359,85 @@ fn drive<F: SlaveLink, S: SlaveLink>(
         dir: out.target.clone(),
         summary,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn request(out: PathBuf, slaves: Slaves) -> RunRequest {
+        RunRequest {
+            spec: Spec::from_overrides(&["actuation.period=20".into(), "run.periods=1".into()])
+                .unwrap(),
+            out,
+            plan: LaunchPlan {
+                slaves,
+                timeout_s: 5.0,
+                checkpoint_every: None,
+            },
+            run_id: "unit".into(),
+            resume: None,
+            quiet: true,
+        }
+    }
+
+    /// An embedding program passes its own models; the run publishes the three files and
+    /// names the models in the summary.
+    #[test]
+    fn embedded_models_run_in_process() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let slaves = Slaves::InProcess {
+            fluid: "drag".into(),
+            solid: "net".into(),
+        };
+        let req = request(out.clone(), slaves.clone());
+        let stop = AtomicBool::new(false);
+        let outcome = execute_in_process(
+            &req,
+            Box::new(|s: &Spec| Ok(TestFluid::new(s, Duration::ZERO))),
+            Box::new(|s: &Spec| TestSolid::new(s, None, Duration::ZERO)),
+            &stop,
+        )
+        .unwrap();
+        let Outcome::Finished { dir: d, summary } = outcome else {
+            panic!("not finished")
+        };
+        assert_eq!(d, out);
+        assert_eq!(summary["slaves"]["solid"], "net");
+        assert_eq!(summary["steps"], 20);
+        for f in ["timeseries.csv", "recording.mcap", "summary.json"] {
+            assert!(out.join(f).exists(), "{f}");
+        }
+        // The same request through `execute` cannot build the models itself.
+        let again = request(dir.path().join("other"), slaves);
+        let err = execute(again, &stop).unwrap_err();
+        assert_eq!(err.exit_code(), 2, "{err}");
+        // And an existing output directory is refused before anything starts.
+        let err = execute_in_process(
+            &req,
+            Box::new(|s: &Spec| Ok(TestFluid::new(s, Duration::ZERO))),
+            Box::new(|s: &Spec| TestSolid::new(s, None, Duration::ZERO)),
+            &stop,
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("already exists"), "{err}");
+    }
+
+    /// A stop request before the first step checkpoints at step 0 and publishes nothing.
+    #[test]
+    fn a_stop_request_checkpoints() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out");
+        let req = request(out.clone(), Slaves::InProcessTestDoubles);
+        let stop = AtomicBool::new(true);
+        match execute(req, &stop).unwrap() {
+            Outcome::Interrupted { checkpoint, step } => {
+                assert_eq!(step, 0);
+                assert!(checkpoint.exists());
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(!out.exists());
+    }
 }

@@ -196,7 +196,7 @@ impl IpcSlave {
     /// notifications arrived so far.
     fn wait<T>(
         &mut self,
-        doing: &str,
+        doing: &dyn Fn() -> String,
         mut poll: impl FnMut(&RpcClient, u64) -> Result<Option<T>, SlaveError>,
     ) -> Result<T, SlaveError> {
         let notified = Cell::new(0u64);
@@ -214,13 +214,15 @@ impl IpcSlave {
             }
             if self.process.exited().is_some() {
                 drop(guard);
-                return Err(self.fault(&format!("died while {doing}")));
+                return Err(self.fault(&format!("died while {}", doing())));
             }
             let now = Instant::now();
             if now >= deadline {
                 drop(guard);
                 let secs = self.timeout.as_secs_f64();
-                return Err(self.fault(&format!("did not answer within {secs} s while {doing}")));
+                return Err(
+                    self.fault(&format!("did not answer within {secs} s while {}", doing()))
+                );
             }
             waitset
                 .wait_and_process_once_with_timeout(
@@ -236,7 +238,9 @@ impl IpcSlave {
     }
 
     fn await_ready(&mut self) -> Result<(), SlaveError> {
-        self.wait("starting", |_, notified| Ok((notified > 0).then_some(())))
+        self.wait(&|| "starting".to_string(), |_, notified| {
+            Ok((notified > 0).then_some(()))
+        })
     }
 
     /// Sends one request and waits for its response; `self.reply` holds the payload after.
@@ -256,7 +260,8 @@ impl IpcSlave {
         *request.user_header_mut() = header;
         let pending = request.send().map_err(ipc_err("send request"))?;
         self.notifier.notify().map_err(ipc_err("notify request"))?;
-        let doing = match kind {
+        // Formatted only if the call fails: a step allocates nothing here.
+        let doing = || match kind {
             MessageKind::DoStep => format!("computing step {}", header.step),
             other => format!("answering {other:?}"),
         };
