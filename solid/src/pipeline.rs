@@ -322,6 +322,22 @@ impl Plate {
                 self.state.vel[v][c] = ph.vel[c];
             }
         }
+        self.follow_in_x();
+    }
+
+    /// Free leading edge: each ghost node sits Δs upstream (in rest terms) of its partner.
+    fn follow_in_x(&mut self) {
+        if self.config.kinematics.held_x {
+            return;
+        }
+        let l = &self.lattice;
+        for (g, &partner) in l.ghost_partner.iter().enumerate() {
+            if partner != u32::MAX {
+                let p = partner as usize;
+                self.state.pos[g][0] = self.state.pos[p][0] + (l.rest[g][0] - l.rest[p][0]);
+                self.state.vel[g][0] = self.state.vel[p][0];
+            }
+        }
     }
 
     /// Stage 6 end: exact prescribed velocities at `t`.
@@ -338,6 +354,7 @@ impl Plate {
                 self.state.vel[v][c] = p.vel[c];
             }
         }
+        self.follow_in_x();
     }
 
     /// Stages 4–5: F_s, F_M, F_e and their sum with F_b into `total`.
@@ -401,6 +418,15 @@ impl Plate {
                     let fe = l.mass[v] * p.acc[c] - self.total[v][c];
                     self.le_force[v][c] = fe;
                     self.total[v][c] += fe;
+                }
+            }
+            if !kin.held_x {
+                for (g, &partner) in l.ghost_partner.iter().enumerate() {
+                    if partner != u32::MAX {
+                        let fx = self.total[g][0];
+                        self.total[partner as usize][0] += fx;
+                        self.total[g][0] = 0.0;
+                    }
                 }
             }
         }

@@ -1000,3 +1000,117 @@ fn trapezoid_matches_kirchhoff_plate() {
     );
     assert!(err_u < 0.03, "{err_u}");
 }
+
+/// Free swimming (leading edge free in x, F_e · x̂ = 0): with no external force the plate's x
+/// momentum stays zero to round-off while it plunges, and the leading-edge force has no x
+/// component.
+#[test]
+fn free_leading_edge_conserves_x_momentum() {
+    let mut p = plate(&["actuation.leading_edge=free"]);
+    let l = p.lattice().clone();
+    let total_mass: f64 = l.mass.iter().sum();
+    let mut worst: f64 = 0.0;
+    for _ in 0..2000 {
+        p.step_fluid_step();
+        let px: f64 = (0..l.len()).map(|v| l.mass[v] * p.velocities()[v][0]).sum();
+        worst = worst.max(px.abs());
+        assert_eq!(diagnostics::sample(&p).le_force[0], 0.0);
+    }
+    // Scale: the plate's mass times the plunge speed A0 ω.
+    let rel = worst / (total_mass * 5.0 * 2.0 * PI / 2000.0);
+    println!("free LE: max |Σ m v_x| / (M A0 ω) = {rel:.1e} over 2000 fluid steps");
+    assert!(rel < 1e-11, "{rel}");
+}
+
+/// Checkpoints: a run resumed from a saved state (in memory, and through JSON) continues bit
+/// for bit like the uninterrupted run.
+#[test]
+fn resumed_run_equals_uninterrupted() {
+    let sets = [
+        "actuation.kind=plunge_rotate",
+        "actuation.rotation_amplitude=0.5",
+        "swimmer.dashpot=0.05",
+    ];
+    let mut a = plate(&sets);
+    for _ in 0..300 {
+        a.step_fluid_step();
+    }
+    let saved = a.state().clone();
+    let json = serde_json::to_string(&saved).unwrap();
+    for _ in 0..300 {
+        a.step_fluid_step();
+    }
+    let mut b = plate(&sets);
+    b.restore(saved).unwrap();
+    let mut c = plate(&sets);
+    c.restore(serde_json::from_str(&json).unwrap()).unwrap();
+    for _ in 0..300 {
+        b.step_fluid_step();
+        c.step_fluid_step();
+    }
+    assert_eq!(a.positions(), b.positions());
+    assert_eq!(a.velocities(), b.velocities());
+    let dev = a
+        .positions()
+        .iter()
+        .zip(c.positions())
+        .map(|(x, y)| (0..3).map(|k| (x[k] - y[k]).abs()).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    println!("checkpoint: in-memory resume bit-exact; JSON resume max deviation {dev:.1e}");
+    assert!(dev < 1e-12, "{dev}");
+}
+
+/// `solid bench` reports the cost of one substep for the spec's lattice and the 4× finer one.
+#[test]
+fn cli_bench_reports_both_lattices() {
+    let (code, stdout, err) = solid(&["bench", "--substeps", "200"]);
+    assert_eq!(code, 0, "{err}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    let rows = v.as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    let n0 = rows[0]["nodes"].as_f64().unwrap();
+    let n1 = rows[1]["nodes"].as_f64().unwrap();
+    assert!(n1 / n0 > 3.3 && n1 / n0 < 4.2, "{n0} {n1}");
+    assert!(rows
+        .iter()
+        .all(|r| r["seconds_per_substep"].as_f64().unwrap() > 0.0));
+}
+
+/// The rectangle against the same Kirchhoff plate (no calibration): the small-load centre line
+/// of the AR 2.5 plate is within 5 % at Δs = L/22 and the error halves at L/44 (first order:
+/// the O(Δs) offset of the lattice clamp, which the sloped-edge calibration of a trapezoid
+/// also absorbs).
+#[test]
+fn rectangle_converges_to_kirchhoff_plate() {
+    use solid::kirchhoff::TrapezoidPlate;
+    let mut errors = Vec::new();
+    for n in [22.0, 44.0] {
+        let mut p = plate(&[&format!("swimmer.node_spacing={}", 50.0 / n)]);
+        let r = statics::solve(&mut p, 0.03, None, 1e-7, 5_000_000).unwrap();
+        let w = p.lattice().width_leading;
+        let k = TrapezoidPlate {
+            length: 50.0,
+            leading_width: w,
+            trailing_width: w,
+            rigidity: p.constants().plate_rigidity,
+            poisson: 1.0 / 3.0,
+        }
+        .solve(r.tip_load, 0.0, 14, 7);
+        let cl = diagnostics::centreline(&p);
+        let tip = k.deflection(50.0, 0.0);
+        let err = cl
+            .iter()
+            .map(|c| (c.z - k.deflection(c.x, 0.0)).abs())
+            .fold(0.0, f64::max)
+            / tip;
+        println!(
+            "rectangle vs Kirchhoff, Δs = L/{n}: centre-line max error {:.2} % of the tip",
+            100.0 * err
+        );
+        errors.push(err);
+    }
+    assert!(
+        errors[0] < 0.05 && errors[1] < 0.6 * errors[0],
+        "{errors:?}"
+    );
+}

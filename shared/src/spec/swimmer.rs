@@ -287,3 +287,71 @@ pub struct SwimmerDerived {
     /// P-wave speed of the lightest material, √(3√3 k_s / (4 σ_min)).
     pub p_wave_speed: f64,
 }
+
+#[cfg(test)]
+mod tests {
+    use crate::sader::Strip;
+    use crate::Spec;
+
+    fn spec(sets: &[&str]) -> Result<Spec, crate::SpecError> {
+        let s: Vec<String> = sets.iter().map(|s| s.to_string()).collect();
+        Spec::from_overrides(&s)
+    }
+
+    /// φ → EI goes through Sader's formula: the strip of the derived EI has ω_1f = ω/φ.
+    #[test]
+    fn frequency_ratio_gives_the_sader_rigidity() {
+        let s = spec(&["swimmer.frequency_ratio=1.7"]).unwrap();
+        let d = s.swimmer.derived(&s).unwrap();
+        let strip = Strip {
+            length: 50.0,
+            width: 20.0,
+            areal_density: 50.0,
+            fluid_density: 1.0,
+            viscosity: s.fluid.viscosity,
+        };
+        let w1f = strip.fluid_frequency(d.bending_rigidity);
+        assert!((w1f - s.actuation.omega() / 1.7).abs() < 1e-9 * w1f);
+        // D = EI/(w (1 − ν²)), k_b = 4D/(3√3).
+        assert!((d.bend_stiffness * 3.0 * 3f64.sqrt() / 4.0 - d.plate_rigidity).abs() < 1e-9);
+    }
+
+    /// The taper profile (eq. 28) has mean 1 and ratio a between the ends.
+    #[test]
+    fn thickness_profile_has_mean_one() {
+        let s = spec(&["swimmer.taper_ratio=5"]).unwrap().swimmer;
+        let n = 10_000;
+        let mean: f64 = (0..n)
+            .map(|k| s.thickness_factor((k as f64 + 0.5) / n as f64 * s.length))
+            .sum::<f64>()
+            / n as f64;
+        assert!((mean - 1.0).abs() < 1e-9);
+        assert!((s.thickness_factor(0.0) / s.thickness_factor(s.length) - 5.0).abs() < 1e-12);
+    }
+
+    /// An unstable time step is refused with the key and the bound.
+    #[test]
+    fn unstable_time_step_is_refused() {
+        let s = spec(&["swimmer.stretch_stiffness=1e6"]).unwrap();
+        let err = s.swimmer.validate_with(&s).unwrap_err().to_string();
+        assert!(
+            err.starts_with("swimmer.stretch_stiffness: unstable solid time step"),
+            "{err}"
+        );
+        let s = spec(&["swimmer.bending_rigidity=1e9", "swimmer.frequency_ratio=1"]);
+        assert!(s.is_err(), "both rigidity keys given");
+        let s = Spec::from_toml_str(
+            "[swimmer]\nmass_ratio = 1\nbending_rigidity = 1e8\n",
+            "t",
+            &[],
+        )
+        .unwrap();
+        let err = s.swimmer.validate_with(&s).unwrap_err().to_string();
+        assert!(
+            err.starts_with("swimmer.bending_rigidity: unstable solid time step"),
+            "{err}"
+        );
+        let s = spec(&[]).unwrap();
+        assert!(s.swimmer.validate_with(&s).is_ok());
+    }
+}

@@ -82,6 +82,10 @@ pub struct Lattice {
     /// leading edge that complete the bending units of the prescribed columns, so the clamp
     /// has zero slope in every row (not part of the plate's surface or mass).
     pub plate_node: Vec<bool>,
+    /// For a ghost node, the plate node one spacing downstream in its row (u32::MAX otherwise):
+    /// when the leading edge is free in x the ghost keeps its distance Δs to it and hands it
+    /// its x force, so F_e · x̂ = 0 holds for the whole clamp.
+    pub ghost_partner: Vec<u32>,
     /// Nodes of the row(s) closest to the centre line, sorted by x.
     pub centreline: Vec<u32>,
     /// The last node of each row (x0 > L − Δs/2) and its share of the edge (sums to 1).
@@ -267,6 +271,16 @@ impl Lattice {
         }
         let prescribed: Vec<bool> = rest.iter().map(|p| p[0] < 0.5 * ds).collect();
         let plate_node: Vec<bool> = ghost.iter().map(|g| !g).collect();
+        // Each ghost follows its row's first plate node (its E neighbour) in x.
+        let ghost_partner: Vec<u32> = (0..n)
+            .map(|v| {
+                if ghost[v] {
+                    neighbour(v, 0).map(|u| u as u32).unwrap_or(u32::MAX)
+                } else {
+                    u32::MAX
+                }
+            })
+            .collect();
         // Centre line: the row(s) nearest y = 0.
         let dmin = rest
             .iter()
@@ -336,6 +350,7 @@ impl Lattice {
             triangles,
             prescribed,
             plate_node,
+            ghost_partner,
             centreline,
             trailing_edge,
             trailing_weight,
