@@ -108,7 +108,21 @@ impl FluidSolver {
 
     /// Fine-level fields for output.
     pub fn fine_fields(&self) -> FieldSnapshot {
-        both!(self, s => snapshot(s))
+        both!(self, s => snapshot(s.level(), s.origin(), 1.0))
+    }
+
+    /// Coarse-level fields for output (two-level grids only). Coarse node i sits at 2i + 1.
+    pub fn coarse_fields(&self) -> Option<FieldSnapshot> {
+        both!(self, s => s.refinement().map(|r| snapshot(r.coarse(), [1.0; 3], 2.0)))
+    }
+
+    /// Node updates per fine step: fine nodes plus half the coarse nodes.
+    pub fn updates_per_step(&self) -> f64 {
+        both!(self, s => {
+            let f: usize = s.level().dims().iter().product();
+            let c: usize = s.refinement().map(|r| r.coarse().dims().iter().product()).unwrap_or(0);
+            f as f64 + c as f64 / 2.0
+        })
     }
 
     /// Total fluid mass on the fine level.
@@ -117,8 +131,11 @@ impl FluidSolver {
     }
 }
 
-fn snapshot<T: Real>(s: &SurfaceSolver<T>) -> FieldSnapshot {
-    let lvl = s.level();
+fn snapshot<T: Real>(
+    lvl: &crate::level::Level<T>,
+    origin: [f64; 3],
+    spacing: f64,
+) -> FieldSnapshot {
     let dims = lvl.dims();
     let (rho, vel) = lvl.macroscopic();
     let [nx, ny, nz] = dims;
@@ -130,7 +147,7 @@ fn snapshot<T: Real>(s: &SurfaceSolver<T>) -> FieldSnapshot {
                 let (xp, xm) = (at((x + 1) % nx, y, z), at((x + nx - 1) % nx, y, z));
                 let (yp, ym) = (at(x, (y + 1) % ny, z), at(x, (y + ny - 1) % ny, z));
                 let (zp, zm) = (at(x, y, (z + 1) % nz), at(x, y, (z + nz - 1) % nz));
-                let d = |p: usize, m: usize, c: usize| 0.5 * (vel[p][c] - vel[m][c]);
+                let d = |p: usize, m: usize, c: usize| 0.5 * (vel[p][c] - vel[m][c]) / spacing;
                 let wx = d(yp, ym, 2) - d(zp, zm, 1);
                 let wy = d(zp, zm, 0) - d(xp, xm, 2);
                 let wz = d(xp, xm, 1) - d(yp, ym, 0);
@@ -140,8 +157,8 @@ fn snapshot<T: Real>(s: &SurfaceSolver<T>) -> FieldSnapshot {
     }
     FieldSnapshot {
         dims,
-        origin: s.origin(),
-        spacing: 1.0,
+        origin,
+        spacing,
         density: rho.iter().map(|&r| r as f32).collect(),
         velocity: vel.iter().flat_map(|v| v.map(|c| c as f32)).collect(),
         vorticity: vort,

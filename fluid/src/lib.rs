@@ -1,8 +1,35 @@
-//! The lattice Boltzmann fluid solver of flexswim (docs/method-fluid.md).
+//! The lattice Boltzmann fluid solver of flexswim (docs/method-fluid.md; spec keys in
+//! docs/SPEC-fluid.md).
 //!
 //! D3Q19 regularized two-relaxation collision (seed eqs. 6–9) with in-place AA streaming,
-//! float32 or float64 storage, periodic boxes, body forces, moving triangulated thin surfaces
-//! with interpolated bounce-back and momentum-exchange forces spread to the surface nodes.
+//! float32 or float64 storage from one code path, periodic boxes, body forces, a two-level grid
+//! with mass-exact coarse–fine coupling, and moving triangulated surfaces (thin plates from
+//! both sides, or closed bodies) with interpolated bounce-back and momentum-exchange forces
+//! spread to the surface nodes.
+//!
+//! # Driving it (the coordinator's fluid slave)
+//!
+//! ```no_run
+//! # fn demo(spec: &shared::spec::Spec, tris: &[[u32; 3]], pos: &[[f64; 3]], vel: &[[f64; 3]]) -> Result<(), fluid::FluidError> {
+//! let mut fluid = fluid::FluidSolver::from_spec(spec, tris, pos.len())?;
+//! let forces = fluid.step(pos, vel)?; // one fine fluid step; one force per surface node
+//! let total_fx: f64 = forces.iter().map(|f| f[0]).sum();
+//! let checkpoint = fluid.state(); // serde-serialisable
+//! fluid.restore(&checkpoint)?;
+//! # let _ = total_fx; Ok(()) }
+//! ```
+//!
+//! Positions and velocities are in fine lattice units in the global frame (from the coarse box's
+//! lower corner; fine node j at `fine_offset + j + ½`); forces are momentum per fluid step.
+//!
+//! # One fluid step ([`solver::SurfaceSolver::step`])
+//! 1. find the lattice links the surface cuts at its new position ([`surface`]);
+//! 2. refill nodes the surface swept over since the last step ([`boundary`]);
+//! 3. with two levels, exchange the interface and step the coarse level every other fine step
+//!    ([`refinement`]);
+//! 4. stream–collide every fine node, halo sync inside ([`kernel::aa`], [`halo`]);
+//! 5. bounce back on cut links and accumulate nodal forces ([`boundary`]);
+//! 6. every `check_interval` steps, stop on NaN or Mach > 0.3 ([`safety`]).
 
 pub mod api;
 pub mod bandwidth;
@@ -17,6 +44,8 @@ pub mod lattice;
 pub mod level;
 pub mod output;
 pub mod real;
+pub mod refinement;
+pub mod run;
 pub mod safety;
 pub mod solver;
 pub mod standalone;
@@ -24,5 +53,3 @@ pub mod surface;
 
 pub use api::{FieldSnapshot, FluidSolver};
 pub use error::FluidError;
-pub mod refinement;
-pub mod run;

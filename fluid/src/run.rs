@@ -3,7 +3,8 @@
 //! renamed at the end (so a target folder is never half written):
 //! - `forces.csv`: step, time, total force (fx, fy, fz) on the body and moment (mx, my, mz)
 //!   about its reference point, every `run.output_interval` steps;
-//! - `fluid_NNNNNN.vti` (velocity, density, vorticity magnitude on the fine level) and
+//! - `fluid_NNNNNN.vti` (velocity, density, vorticity magnitude on the fine level; part 1 of
+//!   `fluid.pvd`), with two levels also `coarse_NNNNNN.vti` (the coarse level, part 0), and
 //!   `surface_NNNNNN.vtp` (the mesh with nodal force and velocity) every `run.field_interval`
 //!   steps, listed in `fluid.pvd` and `surface.pvd` for ParaView;
 //! - `summary.json`: steps, wall time, MLUPS and the mean force over the last tenth of the run.
@@ -60,7 +61,8 @@ pub struct RunSummary {
     pub steps: u64,
     /// Wall-clock seconds.
     pub seconds: f64,
-    /// Million node updates per second, whole step (boundaries included).
+    /// Million node updates per second (fine nodes + half the coarse nodes per fine step),
+    /// whole step including boundaries, interface and output.
     pub mlups: f64,
     /// Mean force on the body over the last tenth of the run.
     pub mean_force_last_tenth: [f64; 3],
@@ -115,7 +117,7 @@ fn run_into(
     let (mut fluid_pvd, mut surface_pvd) = (PvdCollection::new(), PvdCollection::new());
     let tail_from = steps - steps.div_ceil(10);
     let (mut tail_sum, mut tail_n) = ([0.0; 3], 0u64);
-    let cells: usize = spec.fluid.fine_cells.iter().product();
+    let cells = solver.updates_per_step();
     let start = Instant::now();
     let mut snapshots = 0;
     for n in 0..steps {
@@ -182,7 +184,7 @@ fn run_into(
     let summary = RunSummary {
         steps,
         seconds,
-        mlups: cells as f64 * steps as f64 / seconds / 1e6,
+        mlups: cells * steps as f64 / seconds / 1e6,
         mean_force_last_tenth: tail_sum.map(|v| v / tail_n.max(1) as f64),
         snapshots,
     };
@@ -232,6 +234,35 @@ fn write_snapshot(
         },
     )?;
     fluid_pvd.push(step as f64, 1, vti);
+    if let Some(c) = solver.coarse_fields() {
+        let name = format!("coarse_{step:06}.vti");
+        vtk::write_vti(
+            &dir.join(&name),
+            &ImageData {
+                dims: c.dims,
+                origin: c.origin,
+                spacing: c.spacing,
+                arrays: vec![
+                    DataArray {
+                        name: "velocity",
+                        components: 3,
+                        data: ArrayData::F32(&c.velocity),
+                    },
+                    DataArray {
+                        name: "density",
+                        components: 1,
+                        data: ArrayData::F32(&c.density),
+                    },
+                    DataArray {
+                        name: "vorticity_magnitude",
+                        components: 1,
+                        data: ArrayData::F32(&c.vorticity),
+                    },
+                ],
+            },
+        )?;
+        fluid_pvd.push(step as f64, 0, name);
+    }
     let fl: Vec<f64> = forces.iter().flatten().copied().collect();
     let vl: Vec<f64> = vel.iter().flatten().copied().collect();
     let vtp = format!("surface_{step:06}.vtp");

@@ -1,5 +1,5 @@
 //! Stream-collide kernels: the fast in-place one ([`aa`]) and a slow, obvious twin
-//! ([`reference`]) that the tests hold it to.
+//! ([`mod@reference`]) that the tests hold it to.
 
 pub mod aa;
 pub mod reference;

@@ -7,4 +7,5 @@ mod common;
 mod galilean;
 mod kernels;
 mod refinement;
+mod sphere;
 mod taylor_green;

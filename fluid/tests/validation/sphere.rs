@@ -1,0 +1,100 @@
+//! Sphere drag at Re = 20 and 100 against the Clift–Grace–Weber correlation and the
+//! simulations of Johnson & Patel (1999) and Mittal et al. (2008) (tests/data/, with
+//! provenance). The sphere sits inside the fine box of a two-level grid in a periodic coarse box.
+//!
+//! CI runs a small case (D = 8, box 12 D wide, Re = 20) and checks it within its documented
+//! error; the full-size cases are `#[ignore]`d:
+//! `cargo test -p fluid --release --test validation sphere_full -- --ignored --nocapture`.
+
+use fluid::solver::SurfaceSolver;
+use fluid::surface::mesh;
+use std::f64::consts::PI;
+
+/// Clift, Grace & Weber (1978), Table 5.2, 20 ≤ Re ≤ 260.
+fn clift_grace_weber(re: f64) -> f64 {
+    24.0 / re * (1.0 + 0.1935 * re.powf(0.6305))
+}
+
+/// C_D at `re` read from a `Re, CD` file in tests/data (linear interpolation), if in range.
+fn reference(file: &str, re: f64) -> Option<f64> {
+    let text = std::fs::read_to_string(format!("{}/tests/data/{file}", env!("CARGO_MANIFEST_DIR")))
+        .unwrap();
+    let pts: Vec<(f64, f64)> = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .map(|l| {
+            let mut it = l.split(',').map(|v| v.trim().parse::<f64>().unwrap());
+            (it.next().unwrap(), it.next().unwrap())
+        })
+        .collect();
+    pts.windows(2)
+        .find(|w| w[0].0 <= re && re <= w[1].0)
+        .map(|w| {
+            let t = (re - w[0].0) / (w[1].0 - w[0].0);
+            w[0].1 + t * (w[1].1 - w[0].1)
+        })
+}
+
+/// Drag coefficient of a sphere of diameter `d` at `re` with free stream `u`, coarse box of
+/// `coarse` cells, fine box of `fine` nodes centred on the sphere, mean over the last fifth of
+/// `steps` fine steps.
+fn sphere_cd(d: f64, re: f64, u: f64, coarse: [usize; 3], fine: [usize; 3], steps: usize) -> f64 {
+    let nu = u * d / re;
+    let offset = [0, 1, 2].map(|a| ((coarse[a] * 2 - fine[a]) / 4) * 2);
+    // Sphere a third of the way into the fine box in x, centred in y and z, off-lattice.
+    let centre = [
+        offset[0] as f64 + fine[0] as f64 / 3.0 + 0.31,
+        offset[1] as f64 + fine[1] as f64 / 2.0 + 0.17,
+        offset[2] as f64 + fine[2] as f64 / 2.0 + 0.23,
+    ];
+    let (verts, tris) = mesh::sphere(centre, d / 2.0, 4);
+    let n = verts.len();
+    let origin = offset.map(|o| o as f64 + 0.5);
+    let mut s =
+        SurfaceSolver::<f64>::new(fine, nu, [0.0; 3], [u, 0.0, 0.0], origin, tris, n).unwrap();
+    s.add_coarse_level(coarse, offset, [u, 0.0, 0.0], None)
+        .unwrap();
+    let vel = vec![[0.0; 3]; n];
+    let (mut sum, mut count) = (0.0, 0);
+    for step in 0..steps {
+        let fx: f64 = s.step(&verts, &vel).unwrap().iter().map(|f| f[0]).sum();
+        if step >= steps - steps / 5 {
+            sum += fx;
+            count += 1;
+        }
+    }
+    sum / count as f64 / (0.5 * u * u * PI * d * d / 4.0)
+}
+
+fn report(re: f64, cd: f64) -> (f64, f64) {
+    let cgw = clift_grace_weber(re);
+    let jp = reference("johnson_patel_1999_sphere_cd.csv", re);
+    let mi = reference("mittal_et_al_2008_sphere_cd.csv", re);
+    println!(
+        "sphere Re = {re}: C_D = {cd:.4}; Clift–Grace–Weber {cgw:.4} ({:+.2} %), Johnson & Patel {:?}, Mittal et al. {:?}",
+        100.0 * (cd / cgw - 1.0),
+        jp.map(|v| format!("{v:.4} ({:+.2} %)", 100.0 * (cd / v - 1.0))),
+        mi.map(|v| format!("{v:.4} ({:+.2} %)", 100.0 * (cd / v - 1.0))),
+    );
+    (cgw, jp.or(mi).unwrap_or(cgw))
+}
+
+#[test]
+fn sphere_small_re20_drag() {
+    let cd = sphere_cd(8.0, 20.0, 0.04, [48, 48, 48], [32, 32, 32], 3000);
+    let (cgw, _) = report(20.0, cd);
+    assert!((cd / cgw - 1.0).abs() < 0.10, "C_D = {cd}, CGW {cgw}");
+}
+
+#[test]
+#[ignore = "full size, minutes: see the module doc"]
+fn sphere_full_re20_and_re100() {
+    for (re, u) in [(20.0, 0.03), (100.0, 0.05)] {
+        let cd = sphere_cd(12.0, re, u, [96, 96, 96], [64, 48, 48], 10_000);
+        let (cgw, data) = report(re, cd);
+        assert!(
+            (cd / cgw - 1.0).abs() < 0.05 && (cd / data - 1.0).abs() < 0.05,
+            "Re {re}: C_D = {cd}"
+        );
+    }
+}
