@@ -44,6 +44,8 @@ pub struct SurfaceSolver<T: Real> {
     scratch: BounceScratch,
     swept: Vec<(usize, [i64; 3], u32, [f64; 3])>,
     last_refilled: usize,
+    /// Whether `crossings` belong to `previous` (false after a restore).
+    crossings_valid: bool,
     /// The coarse level and its coupling when the grid has two levels.
     refinement: Option<Refinement<T>>,
 }
@@ -134,6 +136,7 @@ impl<T: Real> SurfaceSolver<T> {
             scratch: BounceScratch::default(),
             swept: Vec::new(),
             last_refilled: 0,
+            crossings_valid: false,
             refinement: None,
         })
     }
@@ -256,7 +259,8 @@ impl<T: Real> SurfaceSolver<T> {
             *f = [0.0; 3];
         }
         // 1. Links cut by the surface at its new position (kept when the surface did not move).
-        if self.previous.as_deref() != Some(&self.local[..]) {
+        if !self.crossings_valid || self.previous.as_deref() != Some(&self.local[..]) {
+            self.crossings_valid = true;
             find_crossings(
                 self.level.dims(),
                 &self.triangles,
@@ -355,6 +359,7 @@ impl<T: Real> SurfaceSolver<T> {
             }
         }
         self.previous = state.previous.clone();
+        self.crossings_valid = false;
         Ok(())
     }
 }

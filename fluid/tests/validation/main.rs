@@ -4,6 +4,7 @@
 mod channel;
 mod cli;
 mod common;
+mod contracts;
 mod galilean;
 mod kernels;
 mod refinement;
