@@ -23,7 +23,9 @@
 //! 32–34), [`actuation`] (eq. 27 kinematics, eq. 47, the moment law), [`integrate`]
 //! (eqs. 21–25), [`pipeline`] (the substep as a numbered stage list), [`diagnostics`]
 //! (eqs. 44–46 and the plate measures), [`modal`] (natural frequencies), [`statics`]
-//! (dynamic relaxation), [`loads`] (the CSV load series of `solid run`). The equations are
+//! (dynamic relaxation, sloped-edge calibration), [`kirchhoff`] (the independent Ritz plate
+//! reference), [`slave`] (the [`shared::slave::Slave`] lifecycle for the coordinator),
+//! [`loads`] (the CSV load series of `solid run`). The equations are
 //! those of docs/method-solid.md, numbered as in the dissertation.
 
 pub mod actuation;
@@ -37,6 +39,7 @@ pub mod lattice;
 pub mod loads;
 pub mod modal;
 pub mod pipeline;
+pub mod slave;
 pub mod statics;
 
 pub use error::SolidError;
