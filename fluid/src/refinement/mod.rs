@@ -34,10 +34,11 @@
 //! Fine steps alternate between the two halves: `before_fine` / `after_fine` do 1–3 around the
 //! first fine step of a pair and 4–6 around the second.
 
-use crate::collision::{equilibrium, moments, tau, Relaxation};
+use crate::collision::{collide, equilibrium, moments, tau, Relaxation};
 use crate::lattice::{C, Q};
 use crate::level::Level;
 use crate::real::Real;
+use rayon::prelude::*;
 
 /// One interface coarse cell.
 #[derive(Debug, Clone)]
@@ -74,6 +75,9 @@ pub struct Refinement<T: Real> {
     /// post-collision value, the density the coarse side gains over the fine side's loss.
     imbalance: Vec<f64>,
     saved: Vec<[f64; Q]>,
+    /// Scratch for the coalesced interface cells and the restricted interior cells.
+    coalesced: Vec<[f64; Q]>,
+    restricted: Vec<[f64; Q]>,
     explode: Relaxation<f64>,
     coarse_relax: Relaxation<f64>,
     coalesce: Relaxation<f64>,
@@ -165,6 +169,8 @@ impl<T: Real> Refinement<T> {
             slopes: vec![[[0.0; Q]; 3]; interface.len()],
             imbalance: vec![0.0; interface.len()],
             saved: vec![[0.0; Q]; ghosts.len()],
+            coalesced: vec![[0.0; Q]; interface.len()],
+            restricted: vec![[0.0; Q]; interior.len()],
             interface,
             ghosts,
             two_step,
@@ -231,135 +237,123 @@ impl<T: Real> Refinement<T> {
     pub fn before_fine(&mut self, fine: &Level<T>) {
         if fine.steps().is_multiple_of(2) {
             // 1. explode (from the pre-collision coarse state), 2. coarse step.
-            for (k, cell) in self.interface.iter().enumerate() {
-                let g = self.coarse.node_populations(cell.coarse);
-                let e = crate::collision::collide(&g, &self.explode);
-                let c = crate::collision::collide(&g, &self.coarse_relax);
-                // What the coarse cell sends out of the fine box, less its own density; the
-                // ghosts' part is added below once their values are known.
-                self.imbalance[k] = (0..Q)
-                    .filter(|i| cell.to_outside & (1 << i) != 0)
-                    .map(|i| c[i])
-                    .sum::<f64>()
-                    - g.iter().sum::<f64>();
-                self.exploded[k] = e;
-                // Linear in space: exploded populations of the two neighbours along each axis
-                // (outside: coarse; inside: restricted from fine; both valid coarse states).
-                // Sub-cell centres sit ±½ fine unit = ±¼ coarse cell from the centre, so the
-                // change is (e₊ − e₋)/8; the eight sub-cells' offsets sum to zero, so mass is kept.
-                for a in 0..3 {
-                    let mut up = cell.coarse;
-                    let mut down = cell.coarse;
-                    up[a] += 1;
-                    down[a] -= 1;
-                    let eu =
-                        crate::collision::collide(&self.coarse.node_populations(up), &self.explode);
-                    let ed = crate::collision::collide(
-                        &self.coarse.node_populations(down),
-                        &self.explode,
-                    );
-                    for i in 0..Q {
-                        self.slopes[k][a][i] = (eu[i] - ed[i]) / 8.0;
+            let (coarse, explode, crelax) = (&self.coarse, &self.explode, &self.coarse_relax);
+            self.interface
+                .par_iter()
+                .zip(self.exploded.par_iter_mut())
+                .zip(self.slopes.par_iter_mut())
+                .zip(self.imbalance.par_iter_mut())
+                .for_each(|(((cell, e_out), sl_out), imb)| {
+                    let g = coarse.node_populations(cell.coarse);
+                    let e = collide(&g, explode);
+                    let c = collide(&g, crelax);
+                    // What the coarse cell sends out of the fine box, less its own density;
+                    // the ghosts' part is added below once their values are known.
+                    *imb = (0..Q)
+                        .filter(|i| cell.to_outside & (1 << i) != 0)
+                        .map(|i| c[i])
+                        .sum::<f64>()
+                        - g.iter().sum::<f64>();
+                    *e_out = e;
+                    // Linear in space: exploded populations of the two neighbours along each
+                    // axis (outside: coarse; inside: restricted from fine; both valid coarse
+                    // states). Sub-cell centres sit ±½ fine unit = ±¼ coarse cell from the
+                    // centre, so the change is (e₊ − e₋)/8; the eight offsets sum to zero.
+                    for a in 0..3 {
+                        let (mut up, mut down) = (cell.coarse, cell.coarse);
+                        up[a] += 1;
+                        down[a] -= 1;
+                        let eu = collide(&coarse.node_populations(up), explode);
+                        let ed = collide(&coarse.node_populations(down), explode);
+                        for i in 0..Q {
+                            sl_out[a][i] = (eu[i] - ed[i]) / 8.0;
+                        }
                     }
-                }
-            }
-            // Ghost values and the mass they carry in (X) and out of the fine box (Out):
-            // imbalance = Σ_out f*_c + (X − Out)/8 − δρ_c (docs/method-fluid.md).
-            for (n, (_, k, _)) in self.ghosts.iter().enumerate() {
+                });
+            let (ghosts, two_step, exploded, slopes) =
+                (&self.ghosts, &self.two_step, &self.exploded, &self.slopes);
+            self.saved.par_iter_mut().enumerate().for_each(|(n, v)| {
+                *v = ghost_value(ghosts[n], two_step[n], exploded, slopes);
+            });
+            // Mass the ghosts carry in (X) and out of the fine box (Out):
+            // imbalance = Σ_out f*_c + (X − Out)/8 − δρ_c (docs/method-fluid.md). Serial, in a
+            // fixed order, so results do not depend on the thread count.
+            for ((_, k, _), v) in self.ghosts.iter().zip(&self.saved) {
                 let k = *k as usize;
-                let v = self.ghost_value(n);
                 let out = self.interface[k].to_outside;
                 let x: f64 = v.iter().sum();
                 let o: f64 = (0..Q).filter(|i| out & (1 << i) != 0).map(|i| v[i]).sum();
                 self.imbalance[k] += (x - o) / 8.0;
-                self.saved[n] = v;
             }
             self.coarse.stream_collide();
         } else {
             // 4. ghosts keep their pre-collision populations through this step.
-            for ((f, _, _), s) in self.ghosts.iter().zip(self.saved.iter_mut()) {
-                *s = fine.node_populations(*f);
-            }
+            let ghosts = &self.ghosts;
+            self.saved.par_iter_mut().enumerate().for_each(|(n, s)| {
+                *s = fine.node_populations(ghosts[n].0);
+            });
         }
     }
 
     /// Work after the fine level's kernel (and its boundaries).
     pub fn after_fine(&mut self, fine: &mut Level<T>) {
-        if fine.steps() % 2 == 1 {
-            // 3. the ghosts' post-collision populations are the exploded ones.
-            for ((f, _, _), v) in self.ghosts.iter().zip(&self.saved) {
-                for (i, v) in v.iter().enumerate() {
-                    let idx = fine.post_index(i, *f);
-                    fine.set_value(idx, *v);
-                }
+        // 3. (first half) the ghosts' post-collision populations are the exploded ones;
+        // 4. (second half) they are their own pre-collision ones.
+        for ((f, _, _), v) in self.ghosts.iter().zip(&self.saved) {
+            for (i, v) in v.iter().enumerate() {
+                let idx = fine.post_index(i, *f);
+                fine.set_value(idx, *v);
             }
-        } else {
-            for ((f, _, _), s) in self.ghosts.iter().zip(&self.saved) {
-                for (i, v) in s.iter().enumerate() {
-                    let idx = fine.post_index(i, *f);
-                    fine.set_value(idx, *v);
-                }
-            }
+        }
+        if fine.steps().is_multiple_of(2) {
             self.coalesce(fine);
             self.restrict(fine);
         }
     }
 
-    /// Exploded post-collision populations of ghost `n`: linear in space about its coarse
-    /// cell's centre, evaluated where each population will be when it can first reach an
-    /// active cell (one fine unit further along c_i if it crosses a second ghost first).
-    fn ghost_value(&self, n: usize) -> [f64; Q] {
-        let (_, k, side) = self.ghosts[n];
-        let (e, sl) = (&self.exploded[k as usize], &self.slopes[k as usize]);
-        let mask = self.two_step[n];
-        let mut v = [0.0; Q];
-        for i in 0..Q {
-            // Offsets in half fine units: ±1 for the sub-cell centre, +2 c_i when shifted.
-            let shift = if mask & (1 << i) != 0 { 2.0 } else { 0.0 };
-            v[i] = e[i];
-            for a in 0..3 {
-                v[i] += (side[a] + shift * f64::from(C[i][a])) * sl[a][i];
-            }
-        }
-        v
-    }
-
     /// 5. coalesce ghost populations into the interface coarse cells.
     fn coalesce(&mut self, fine: &Level<T>) {
-        for (k, cell) in self.interface.iter().enumerate() {
-            let mut g = [0.0; Q];
-            let mut sums = [0.0; Q];
-            for f in &cell.fine {
-                let p = fine.node_populations(*f);
-                for i in 0..Q {
-                    sums[i] += p[i];
+        let (coarse, regularize) = (&self.coarse, &self.regularize);
+        self.interface
+            .par_iter()
+            .zip(self.imbalance.par_iter())
+            .zip(self.coalesced.par_iter_mut())
+            .for_each(|((cell, imb), out)| {
+                let mut g = [0.0; Q];
+                let mut sums = [0.0; Q];
+                for f in &cell.fine {
+                    let p = fine.node_populations(*f);
+                    for i in 0..Q {
+                        sums[i] += p[i];
+                    }
                 }
-            }
-            let coarse_now = self.coarse.node_populations(cell.coarse);
-            for i in 0..Q {
-                g[i] = if cell.from_outside & (1 << i) != 0 {
-                    coarse_now[i]
-                } else {
-                    sums[i] / 8.0
-                };
-            }
-            // The coarse side sent out coarse-scaled populations where the fine side lost
-            // fine-scaled ones; taking the difference back here keeps total mass exact.
-            g[0] -= self.imbalance[k];
-            // The density is the coalesced one (exact mass balance); velocity and
-            // non-equilibrium flux are the coarse level's own streamed state, which its
-            // neighbours inside the fine box feed from the restricted fine solution (step 6).
-            // Taking j from the coalesced set instead adds a first-order interface diffusion
-            // (fine populations that reach a ghost in one step count as two-step coarse
-            // ones), and rescaling the mixed set's flux is unstable.
-            let zero = [0.0; 3];
-            let (d_mix, _) = moments(&g, zero);
-            let (d_now, u_now) = moments(&coarse_now, zero);
-            let (e_mix, e_now) = (equilibrium(d_mix, u_now), equilibrium(d_now, u_now));
-            for i in 0..Q {
-                g[i] = coarse_now[i] + e_mix[i] - e_now[i];
-            }
-            let out = crate::collision::collide(&g, &self.regularize);
+                let coarse_now = coarse.node_populations(cell.coarse);
+                for i in 0..Q {
+                    g[i] = if cell.from_outside & (1 << i) != 0 {
+                        coarse_now[i]
+                    } else {
+                        sums[i] / 8.0
+                    };
+                }
+                // The coarse side sent out coarse-scaled populations where the fine side lost
+                // fine-scaled ones; taking the difference back here keeps total mass exact.
+                g[0] -= imb;
+                // The density is the coalesced one (exact mass balance); velocity and
+                // non-equilibrium flux are the coarse level's own streamed state, which its
+                // neighbours inside the fine box feed from the restricted fine solution
+                // (step 6). Taking j from the coalesced set instead adds a first-order
+                // interface diffusion (fine populations that reach a ghost in one step count as
+                // two-step coarse ones), and rescaling the mixed set's flux is unstable.
+                let zero = [0.0; 3];
+                let (d_mix, _) = moments(&g, zero);
+                let (d_now, u_now) = moments(&coarse_now, zero);
+                let (e_mix, e_now) = (equilibrium(d_mix, u_now), equilibrium(d_now, u_now));
+                for i in 0..Q {
+                    g[i] = coarse_now[i] + e_mix[i] - e_now[i];
+                }
+                *out = collide(&g, regularize);
+            });
+        for (cell, out) in self.interface.iter().zip(&self.coalesced) {
             for (i, v) in out.iter().enumerate() {
                 let idx = self.coarse.incoming_index(i, cell.coarse);
                 self.coarse.set_value(idx, *v);
@@ -369,20 +363,26 @@ impl<T: Real> Refinement<T> {
 
     /// 6. interior coarse cells from the mean of their fine cells, flux rescaled.
     fn restrict(&mut self, fine: &Level<T>) {
-        for c in &self.interior {
-            let mut sums = [0.0; Q];
-            for k in 0..8 {
-                let f = [
-                    2 * (c[0] - self.lo[0]) + (k & 1),
-                    2 * (c[1] - self.lo[1]) + ((k >> 1) & 1),
-                    2 * (c[2] - self.lo[2]) + ((k >> 2) & 1),
-                ];
-                let p = fine.node_populations(f);
-                for i in 0..Q {
-                    sums[i] += p[i] / 8.0;
+        let (lo, relax) = (self.lo, &self.coalesce);
+        self.interior
+            .par_iter()
+            .zip(self.restricted.par_iter_mut())
+            .for_each(|(c, out)| {
+                let mut sums = [0.0; Q];
+                for k in 0..8 {
+                    let f = [
+                        2 * (c[0] - lo[0]) + (k & 1),
+                        2 * (c[1] - lo[1]) + ((k >> 1) & 1),
+                        2 * (c[2] - lo[2]) + ((k >> 2) & 1),
+                    ];
+                    let p = fine.node_populations(f);
+                    for i in 0..Q {
+                        sums[i] += p[i] / 8.0;
+                    }
                 }
-            }
-            let out = crate::collision::collide(&sums, &self.coalesce);
+                *out = collide(&sums, relax);
+            });
+        for (c, out) in self.interior.iter().zip(&self.restricted) {
             for (i, v) in out.iter().enumerate() {
                 let idx = self.coarse.incoming_index(i, *c);
                 self.coarse.set_value(idx, *v);
@@ -419,6 +419,29 @@ impl<T: Real> Refinement<T> {
         }
         m
     }
+}
+
+/// Exploded post-collision populations of one ghost: linear in space about its coarse cell's
+/// centre, evaluated where each population will be when it can first reach an active cell
+/// (one fine unit further along c_i if it crosses a second ghost first).
+fn ghost_value(
+    ghost: ([i64; 3], u32, [f64; 3]),
+    two_step: u32,
+    exploded: &[[f64; Q]],
+    slopes: &[[[f64; Q]; 3]],
+) -> [f64; Q] {
+    let (_, k, side) = ghost;
+    let (e, sl) = (&exploded[k as usize], &slopes[k as usize]);
+    let mut v = [0.0; Q];
+    for i in 0..Q {
+        // Offsets in half fine units: ±1 for the sub-cell centre, +2 c_i when shifted.
+        let shift = if two_step & (1 << i) != 0 { 2.0 } else { 0.0 };
+        v[i] = e[i];
+        for a in 0..3 {
+            v[i] += (side[a] + shift * f64::from(C[i][a])) * sl[a][i];
+        }
+    }
+    v
 }
 
 /// A two-level grid without a surface: the fine level and its coarse partner, stepped together

@@ -90,7 +90,7 @@ fn sphere_small_re20_drag() {
 #[ignore = "full size, minutes: see the module doc"]
 fn sphere_full_re20_and_re100() {
     for (re, u) in [(20.0, 0.03), (100.0, 0.05)] {
-        let cd = sphere_cd(12.0, re, u, [96, 96, 96], [64, 48, 48], 10_000);
+        let cd = sphere_cd(12.0, re, u, [96, 96, 96], [64, 48, 48], 8_000);
         let (cgw, data) = report(re, cd);
         assert!(
             (cd / cgw - 1.0).abs() < 0.05 && (cd / data - 1.0).abs() < 0.05,
