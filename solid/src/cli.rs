@@ -377,11 +377,10 @@ fn cmd_modal(a: ModalArgs) -> Result<(), Failure> {
 
 fn cmd_bench(a: BenchArgs) -> Result<(), Failure> {
     let spec = load_spec(&a.spec)?;
+    // Half the spacing actually used, so L and the number of row gaps double exactly.
+    let used = Plate::from_spec(&spec).map_err(classify)?.lattice().spacing;
     let mut fine_set = a.spec.set.clone();
-    fine_set.push(format!(
-        "swimmer.node_spacing={}",
-        spec.swimmer.node_spacing / 2.0
-    ));
+    fine_set.push(format!("swimmer.node_spacing={}", used / 2.0));
     let fine = match &a.spec.spec {
         Some(p) => Spec::load(p, &fine_set),
         None => Spec::from_overrides(&fine_set),
