@@ -6,6 +6,7 @@
 use crate::field::Populations;
 use crate::lattice::{C, Q};
 use crate::real::Real;
+use rayon::prelude::*;
 
 /// Fills and folds a block's halo.
 pub trait HaloExchange<T: Real> {
@@ -17,9 +18,15 @@ pub trait HaloExchange<T: Real> {
     fn fold(&self, pop: &mut Populations<T>);
 }
 
-/// Fully periodic single block: halo node ≡ interior node at the wrapped position.
-#[derive(Debug, Clone, Copy, Default)]
-pub struct Periodic;
+/// Fully periodic single block: halo node ≡ interior node at the wrapped position. The copy
+/// lists are built once per block shape; fill and fold run one direction array per task.
+#[derive(Debug, Clone, Default)]
+pub struct Periodic {
+    /// (halo cell, interior cell it stands for).
+    pairs: Vec<(usize, usize)>,
+    /// Per direction q: (halo cell, interior cell) pairs that an odd step writes direction q to.
+    moves: Vec<Vec<(usize, usize)>>,
+}
 
 /// Calls `f(x, y, z)` for every halo node, in padded coordinates.
 fn for_each_halo_node(padded: [usize; 3], mut f: impl FnMut(usize, usize, usize)) {
@@ -51,35 +58,17 @@ fn wrap1(v: usize, n: usize) -> usize {
     }
 }
 
-impl<T: Real> HaloExchange<T> for Periodic {
-    fn fill(&self, pop: &mut Populations<T>) {
+impl Periodic {
+    /// The copy lists for blocks shaped like `pop`.
+    pub fn new<T: Real>(pop: &Populations<T>) -> Self {
         let [nx, ny, nz] = pop.dims();
-        let padded = pop.padded();
-        let stride = pop.stride();
-        let (mut pairs, p) = (Vec::new(), &*pop);
-        for_each_halo_node(padded, |x, y, z| {
-            let h = p.cell(x, y, z);
-            let s = p.cell(wrap1(x, nx), wrap1(y, ny), wrap1(z, nz));
-            pairs.push((h, s));
-        });
-        let data = pop.raw_mut();
-        for q in 0..Q {
-            let o = q * stride;
-            for &(h, s) in &pairs {
-                data[o + h] = data[o + s];
-            }
-        }
-    }
-
-    fn fold(&self, pop: &mut Populations<T>) {
-        let [nx, ny, nz] = pop.dims();
-        let padded = pop.padded();
         let inside = |v: i64, n: usize| v >= 1 && v <= n as i64;
-        let mut moves = Vec::new();
-        let p = &*pop;
-        for_each_halo_node(padded, |x, y, z| {
-            let h = p.cell(x, y, z);
-            let s = p.cell(wrap1(x, nx), wrap1(y, ny), wrap1(z, nz));
+        let mut pairs = Vec::new();
+        let mut moves = vec![Vec::new(); Q];
+        for_each_halo_node(pop.padded(), |x, y, z| {
+            let h = pop.cell(x, y, z);
+            let s = pop.cell(wrap1(x, nx), wrap1(y, ny), wrap1(z, nz));
+            pairs.push((h, s));
             for (q, c) in C.iter().enumerate().skip(1) {
                 // Only direction q streamed into this halo node from the interior node h − c_q.
                 let from = [
@@ -88,13 +77,38 @@ impl<T: Real> HaloExchange<T> for Periodic {
                     z as i64 - c[2] as i64,
                 ];
                 if inside(from[0], nx) && inside(from[1], ny) && inside(from[2], nz) {
-                    moves.push((p.index(q, h), p.index(q, s)));
+                    moves[q].push((h, s));
                 }
             }
         });
-        let data = pop.raw_mut();
-        for (h, s) in moves {
-            data[s] = data[h];
-        }
+        Periodic { pairs, moves }
+    }
+}
+
+impl<T: Real> HaloExchange<T> for Periodic {
+    fn fill(&self, pop: &mut Populations<T>) {
+        let stride = pop.stride();
+        let pairs = &self.pairs;
+        pop.raw_mut()
+            .par_chunks_mut(stride)
+            .take(Q)
+            .for_each(|arr| {
+                for &(h, s) in pairs {
+                    arr[h] = arr[s];
+                }
+            });
+    }
+
+    fn fold(&self, pop: &mut Populations<T>) {
+        let stride = pop.stride();
+        pop.raw_mut()
+            .par_chunks_mut(stride)
+            .take(Q)
+            .zip(self.moves.par_iter())
+            .for_each(|(arr, moves)| {
+                for &(h, s) in moves {
+                    arr[s] = arr[h];
+                }
+            });
     }
 }

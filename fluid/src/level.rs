@@ -16,17 +16,21 @@ pub struct Level<T: Real> {
     nu: f64,
     force: [f64; 3],
     steps: u64,
+    halo: Periodic,
 }
 
 impl<T: Real> Level<T> {
     /// A level of `dims` nodes at rest, kinematic viscosity `nu`, body force `force`.
     pub fn new(dims: [usize; 3], nu: f64, force: [f64; 3]) -> Self {
+        let pop = Populations::new(dims);
+        let halo = Periodic::new(&pop);
         Level {
-            pop: Populations::new(dims),
+            pop,
             relax: Relaxation::new(nu, force),
             nu,
             force,
             steps: 0,
+            halo,
         }
     }
 
@@ -78,11 +82,11 @@ impl<T: Real> Level<T> {
     pub fn stream_collide(&mut self) {
         let odd = self.steps % 2 == 1;
         if odd {
-            Periodic.fill(&mut self.pop);
+            self.halo.fill(&mut self.pop);
         }
         aa::stream_collide(&mut self.pop, &self.relax, odd);
         if odd {
-            Periodic.fold(&mut self.pop);
+            self.halo.fold(&mut self.pop);
         }
         self.steps += 1;
     }
