@@ -111,6 +111,14 @@ struct BenchArgs {
     substeps: u64,
 }
 
+/// Prints a line to stdout; a closed pipe (`solid modal --json | head`) is not an error.
+macro_rules! emit {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
 /// A failure and its exit code: 2 for bad input, 1 otherwise.
 struct Failure {
     code: i32,
@@ -242,9 +250,11 @@ fn cmd_static(a: StaticArgs) -> Result<(), Failure> {
         Ok(())
     })
     .map_err(runtime)?;
-    println!(
+    emit!(
         "tip deflection / L = {:.6} after {} substeps (residual {:.2e})",
-        result.tip_deflection_over_length, result.iterations, result.residual
+        result.tip_deflection_over_length,
+        result.iterations,
+        result.residual
     );
     Ok(())
 }
@@ -334,7 +344,7 @@ fn cmd_run(a: RunArgs) -> Result<(), Failure> {
         Ok(())
     })
     .map_err(runtime)?;
-    println!(
+    emit!(
         "ran {} fluid steps ({} substeps) into {}",
         a.steps,
         plate.state().substep,
@@ -362,10 +372,10 @@ fn cmd_modal(a: ModalArgs) -> Result<(), Failure> {
             "lattice_rigidity": plate.constants().lattice_rigidity,
             "driving_omega": omega1_f,
         });
-        println!("{}", serde_json::to_string_pretty(&out).map_err(runtime)?);
+        emit!("{}", serde_json::to_string_pretty(&out).map_err(runtime)?);
     } else {
         for (k, w) in modes.omega.iter().enumerate() {
-            println!(
+            emit!(
                 "omega_{} = {w:.6e} rad/step (period {:.1} steps)",
                 k + 1,
                 2.0 * std::f64::consts::PI / w
@@ -407,7 +417,7 @@ fn cmd_bench(a: BenchArgs) -> Result<(), Failure> {
             "nanoseconds_per_node_substep": 1e9 * secs / (a.substeps as f64 * plate.lattice().len() as f64),
         }));
     }
-    println!(
+    emit!(
         "{}",
         serde_json::to_string_pretty(&results).map_err(runtime)?
     );
@@ -428,7 +438,7 @@ fn cmd_calibrate(a: CalibrateArgs) -> Result<(), Failure> {
         "tip_error_calibrated": after,
         "reference": "Kirchhoff plate, Ritz 14 x 7, end line load alpha = 0.03",
     });
-    println!("{}", serde_json::to_string_pretty(&out).map_err(runtime)?);
+    emit!("{}", serde_json::to_string_pretty(&out).map_err(runtime)?);
     Ok(())
 }
 
