@@ -17,7 +17,7 @@ pub use error::{check, SpecError};
 pub use fluid::{FluidSpec, Precision};
 pub use overrides::{apply_overrides, parse_override};
 pub use run::RunSpec;
-pub use swimmer::{Shape, SwimmerSpec};
+pub use swimmer::{Shape, SwimmerDerived, SwimmerSpec, POISSON_RATIO};
 
 use serde::{Deserialize, Serialize};
 use std::path::Path;
@@ -84,6 +84,8 @@ impl Spec {
         self.actuation.validate()?;
         self.run.validate()?;
         self.fluid.validate(self)?;
+        // Needs the fluid (viscosity for φ → EI) and the run (Δt_s), so it comes last.
+        self.swimmer.validate_with(self)?;
         Ok(())
     }
 

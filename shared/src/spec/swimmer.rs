@@ -332,21 +332,21 @@ mod tests {
     /// An unstable time step is refused with the key and the bound.
     #[test]
     fn unstable_time_step_is_refused() {
-        let s = spec(&["swimmer.stretch_stiffness=1e6"]).unwrap();
-        let err = s.swimmer.validate_with(&s).unwrap_err().to_string();
+        // Loading validates the time step, so the spec itself is refused.
+        let err = spec(&["swimmer.stretch_stiffness=1e6"]).unwrap_err().to_string();
         assert!(
             err.starts_with("swimmer.stretch_stiffness: unstable solid time step"),
             "{err}"
         );
         let s = spec(&["swimmer.bending_rigidity=1e9", "swimmer.frequency_ratio=1"]);
         assert!(s.is_err(), "both rigidity keys given");
-        let s = Spec::from_toml_str(
+        let err = Spec::from_toml_str(
             "[swimmer]\nmass_ratio = 1\nbending_rigidity = 1e8\n",
             "t",
             &[],
         )
-        .unwrap();
-        let err = s.swimmer.validate_with(&s).unwrap_err().to_string();
+        .unwrap_err()
+        .to_string();
         assert!(
             err.starts_with("swimmer.bending_rigidity: unstable solid time step"),
             "{err}"
