@@ -49,7 +49,10 @@ pub mod check {
         if value.is_finite() {
             Ok(())
         } else {
-            Err(SpecError::invalid(key, format!("must be a finite number, got {value}")))
+            Err(SpecError::invalid(
+                key,
+                format!("must be a finite number, got {value}"),
+            ))
         }
     }
 
@@ -69,7 +72,10 @@ pub mod check {
         if value >= 0.0 {
             Ok(())
         } else {
-            Err(SpecError::invalid(key, format!("must be >= 0, got {value}")))
+            Err(SpecError::invalid(
+                key,
+                format!("must be >= 0, got {value}"),
+            ))
         }
     }
 
@@ -79,7 +85,10 @@ pub mod check {
         if value >= min {
             Ok(())
         } else {
-            Err(SpecError::invalid(key, format!("must be >= {min}, got {value}")))
+            Err(SpecError::invalid(
+                key,
+                format!("must be >= {min}, got {value}"),
+            ))
         }
     }
 

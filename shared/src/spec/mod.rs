@@ -55,19 +55,26 @@ impl Spec {
     }
 
     /// Parses `text` (named `origin` in messages), applies `overrides` and validates.
-    pub fn from_toml_str(text: &str, origin: &str, overrides: &[String]) -> Result<Spec, SpecError> {
-        let mut table: toml::Table = text.parse().map_err(|e: toml::de::Error| SpecError::Syntax {
-            origin: origin.to_string(),
-            message: e.to_string().trim().to_string(),
-        })?;
+    pub fn from_toml_str(
+        text: &str,
+        origin: &str,
+        overrides: &[String],
+    ) -> Result<Spec, SpecError> {
+        let mut table: toml::Table =
+            text.parse()
+                .map_err(|e: toml::de::Error| SpecError::Syntax {
+                    origin: origin.to_string(),
+                    message: e.to_string().trim().to_string(),
+                })?;
         apply_overrides(&mut table, overrides)?;
-        let spec: Spec = serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(
-            |e| SpecError::Shape {
-                origin: origin.to_string(),
-                key: e.path().to_string(),
-                message: e.inner().to_string(),
-            },
-        )?;
+        let spec: Spec =
+            serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
+                SpecError::Shape {
+                    origin: origin.to_string(),
+                    key: e.path().to_string(),
+                    message: e.inner().to_string(),
+                }
+            })?;
         spec.validate()?;
         Ok(spec)
     }
@@ -104,7 +111,10 @@ mod tests {
         let err = Spec::from_toml_str("[swimmer]\nlenght = 5.0\n", "t.toml", &[])
             .unwrap_err()
             .to_string();
-        assert!(err.contains("t.toml") && err.contains("swimmer.lenght"), "{err}");
+        assert!(
+            err.contains("t.toml") && err.contains("swimmer.lenght"),
+            "{err}"
+        );
     }
 
     #[test]

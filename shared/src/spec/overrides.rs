@@ -28,7 +28,9 @@ pub fn parse_override(arg: &str) -> Result<(Vec<String>, Value), SpecError> {
         return Err(bad("the value is empty"));
     }
     let value = match format!("v = {raw}").parse::<Table>() {
-        Ok(mut t) => t.remove("v").expect("the table has the key it was parsed with"),
+        Ok(mut t) => t
+            .remove("v")
+            .expect("the table has the key it was parsed with"),
         Err(_) => Value::String(raw.to_string()),
     };
     Ok((path, value))

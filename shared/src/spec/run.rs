@@ -37,7 +37,10 @@ impl RunSpec {
             return Err(SpecError::invalid("run.substeps", "must be >= 1, got 0"));
         }
         if self.output_interval == 0 {
-            return Err(SpecError::invalid("run.output_interval", "must be >= 1, got 0"));
+            return Err(SpecError::invalid(
+                "run.output_interval",
+                "must be >= 1, got 0",
+            ));
         }
         Ok(())
     }
