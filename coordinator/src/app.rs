@@ -367,8 +367,12 @@ mod tests {
 
     fn request(out: PathBuf, slaves: Slaves) -> RunRequest {
         RunRequest {
-            spec: Spec::from_overrides(&["actuation.period=20".into(), "run.periods=1".into()])
-                .unwrap(),
+            spec: Spec::from_overrides(&[
+                "actuation.period=20".into(),
+                "run.periods=1".into(),
+                crate::testing::TEST_RIGIDITY.into(),
+            ])
+            .unwrap(),
             out,
             plan: LaunchPlan {
                 slaves,

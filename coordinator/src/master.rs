@@ -353,13 +353,18 @@ impl<F: SlaveLink, S: SlaveLink> Master<F, S> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::testing::{TestFluid, TestSolid};
+    use crate::testing::{TestFluid, TestSolid, TEST_RIGIDITY};
     use crate::transport::{Direct, ThreadSlave};
     use shared::slave::{SetUpReply, Slave};
     use shared::Spec;
 
     fn spec() -> Spec {
-        Spec::from_overrides(&["actuation.period=40".into(), "run.periods=1".into()]).unwrap()
+        Spec::from_overrides(&[
+            "actuation.period=40".into(),
+            "run.periods=1".into(),
+            TEST_RIGIDITY.into(),
+        ])
+        .unwrap()
     }
 
     fn direct(spec: &Spec, substeps: Option<u32>) -> Master<Direct<TestFluid>, Direct<TestSolid>> {

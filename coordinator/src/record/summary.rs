@@ -208,7 +208,11 @@ mod tests {
     /// measures must come out as these numbers in the documented scales.
     #[test]
     fn measures_of_a_prescribed_motion() {
-        let spec = Spec::from_overrides(&["actuation.period=40".into()]).unwrap();
+        let spec = Spec::from_overrides(&[
+            "actuation.period=40".into(),
+            crate::testing::TEST_RIGIDITY.into(),
+        ])
+        .unwrap();
         let tau = 40.0;
         let (u, a, p, f) = (0.3, 2.5, 0.7, [0.1, 0.0, -0.2]);
         let (a0, w_t) = (spec.actuation.amplitude, 2.0 * std::f64::consts::PI / tau);

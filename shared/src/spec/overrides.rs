@@ -36,6 +36,14 @@ pub fn parse_override(arg: &str) -> Result<(Vec<String>, Value), SpecError> {
     Ok((path, value))
 }
 
+/// Pairs of keys of which a spec gives exactly one. An override of one member removes the
+/// other from the tree, so `--set swimmer.bending_rigidity=…` works on a file (or the built-in
+/// default) that gives `frequency_ratio`: the command line wins over the file.
+pub const EXCLUSIVE_KEYS: &[(&str, &str, &str)] = &[
+    ("swimmer", "mass_ratio", "areal_density"),
+    ("swimmer", "frequency_ratio", "bending_rigidity"),
+];
+
 /// Applies each `key=value` to `root`, creating sections as needed. Unknown keys are not
 /// detected here but by deserialisation, which refuses them with the dotted key in the message.
 pub fn apply_overrides(root: &mut Table, args: &[String]) -> Result<(), SpecError> {
@@ -56,7 +64,15 @@ pub fn apply_overrides(root: &mut Table, args: &[String]) -> Result<(), SpecErro
                 }
             };
         }
-        table.insert(path[path.len() - 1].clone(), value);
+        let name = path[path.len() - 1].as_str();
+        if let [section, _] = path.as_slice() {
+            for &(sec, a, b) in EXCLUSIVE_KEYS {
+                if sec == section && (name == a || name == b) {
+                    table.remove(if name == a { b } else { a });
+                }
+            }
+        }
+        table.insert(name.to_string(), value);
     }
     Ok(())
 }
@@ -77,6 +93,18 @@ mod tests {
         );
         let (_, v) = parse_override("fluid.fine_cells=[200, 100, 150]").unwrap();
         assert_eq!(v.as_array().unwrap().len(), 3);
+    }
+
+    #[test]
+    fn an_override_replaces_its_exclusive_partner() {
+        let mut t: Table = "[swimmer]\nfrequency_ratio = 1.1\nmass_ratio = 1.0\n"
+            .parse()
+            .unwrap();
+        apply_overrides(&mut t, &["swimmer.bending_rigidity=1e4".into()]).unwrap();
+        let sw = t["swimmer"].as_table().unwrap();
+        assert!(sw.get("frequency_ratio").is_none());
+        assert_eq!(sw["bending_rigidity"].as_float(), Some(1e4));
+        assert_eq!(sw["mass_ratio"].as_float(), Some(1.0));
     }
 
     #[test]

@@ -333,13 +333,19 @@ mod tests {
     #[test]
     fn unstable_time_step_is_refused() {
         // Loading validates the time step, so the spec itself is refused.
-        let err = spec(&["swimmer.stretch_stiffness=1e6"]).unwrap_err().to_string();
+        let err = spec(&["swimmer.stretch_stiffness=1e6"])
+            .unwrap_err()
+            .to_string();
         assert!(
             err.starts_with("swimmer.stretch_stiffness: unstable solid time step"),
             "{err}"
         );
-        let s = spec(&["swimmer.bending_rigidity=1e9", "swimmer.frequency_ratio=1"]);
-        assert!(s.is_err(), "both rigidity keys given");
+        let both = "[swimmer]\nmass_ratio = 1\nbending_rigidity = 1e4\nfrequency_ratio = 1\n";
+        let err = Spec::from_toml_str(both, "t", &[]).unwrap_err().to_string();
+        assert!(
+            err.contains("give exactly one"),
+            "both rigidity keys given: {err}"
+        );
         let err = Spec::from_toml_str(
             "[swimmer]\nmass_ratio = 1\nbending_rigidity = 1e8\n",
             "t",
