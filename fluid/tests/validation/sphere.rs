@@ -4,7 +4,8 @@
 //!
 //! CI runs a small case (D = 8, box 12 D wide, Re = 20) and checks it within its documented
 //! error; the full-size cases are `#[ignore]`d:
-//! `cargo test -p fluid --release --test validation sphere_full -- --ignored --nocapture`.
+//! `cargo test -p fluid --release --test validation sphere_full -- --ignored --nocapture`
+//! (about 10 minutes per Reynolds number on 2 cores).
 
 use fluid::solver::SurfaceSolver;
 use fluid::surface::mesh;
@@ -86,15 +87,26 @@ fn sphere_small_re20_drag() {
     assert!((cd / cgw - 1.0).abs() < 0.10, "C_D = {cd}, CGW {cgw}");
 }
 
+fn full_size(re: f64, u: f64) {
+    let cd = sphere_cd(12.0, re, u, [96, 96, 96], [64, 48, 48], 8_000);
+    let (cgw, data) = report(re, cd);
+    assert!(
+        (cd / cgw - 1.0).abs() < 0.05 && (cd / data - 1.0).abs() < 0.05,
+        "Re {re}: C_D = {cd}"
+    );
+}
+
+/// D = 12, box 16 D, τ_f = 0.554, 8000 fine steps. Measured: C_D = 2.577, −5.8 % from
+/// Clift–Grace–Weber (the published data start at Re = 25); fails the 5 % bound.
 #[test]
 #[ignore = "full size, minutes: see the module doc"]
-fn sphere_full_re20_and_re100() {
-    for (re, u) in [(20.0, 0.03), (100.0, 0.05)] {
-        let cd = sphere_cd(12.0, re, u, [96, 96, 96], [64, 48, 48], 8_000);
-        let (cgw, data) = report(re, cd);
-        assert!(
-            (cd / cgw - 1.0).abs() < 0.05 && (cd / data - 1.0).abs() < 0.05,
-            "Re {re}: C_D = {cd}"
-        );
-    }
+fn sphere_full_re20() {
+    full_size(20.0, 0.03);
+}
+
+/// D = 12, box 16 D, τ_f = 0.518, 8000 fine steps.
+#[test]
+#[ignore = "full size, minutes: see the module doc"]
+fn sphere_full_re100() {
+    full_size(100.0, 0.05);
 }
