@@ -31,6 +31,12 @@ pub enum Slaves {
     },
     /// The test doubles of [`crate::testing`], each in a thread of this process.
     InProcessTestDoubles,
+    /// The project's solvers (lattice Boltzmann fluid, and the lattice spring plate or the
+    /// rigid plate), each in a thread of this process ([`crate::solvers`]).
+    InProcessSolvers {
+        /// The structural model.
+        solid: crate::solvers::SolidModel,
+    },
     /// Models an embedding program builds and passes to [`execute_in_process`]; the names
     /// are recorded in the summary and checkpoints.
     InProcess {
@@ -134,6 +140,20 @@ pub fn execute(req: RunRequest, stop: &AtomicBool) -> Result<Outcome, AppError> 
             stop,
         ),
         Slaves::Processes { fluid, solid } => execute_processes(&req, &fluid, &solid, stop),
+        Slaves::InProcessSolvers { solid } => {
+            // Field snapshots go where the process transport puts them: DIR/fluid/.
+            let field_dir = (req.spec.run.field_interval > 0)
+                .then(|| OutputDir::new(&req.out).work.join(Role::Fluid.name()));
+            let fluid = crate::solvers::fluid_factory(field_dir);
+            match solid {
+                crate::solvers::SolidModel::Plate => {
+                    execute_in_process(&req, fluid, crate::solvers::plate_factory(), stop)
+                }
+                crate::solvers::SolidModel::Rigid(c) => {
+                    execute_in_process(&req, fluid, crate::solvers::rigid_factory(c), stop)
+                }
+            }
+        }
         Slaves::InProcess { fluid, solid } => Err(AppError::BadInput(format!(
             "the in-process models {fluid:?} and {solid:?} are built by the program that \
              embeds the coordinator: it calls app::execute_in_process"
@@ -239,6 +259,10 @@ fn commands_json(plan: &LaunchPlan) -> serde_json::Value {
         }),
         Slaves::InProcess { fluid, solid } => serde_json::json!({
             "fluid": fluid, "solid": solid
+        }),
+        Slaves::InProcessSolvers { solid } => serde_json::json!({
+            "fluid": "fluid::slave::FluidSlave (lattice Boltzmann), in-process",
+            "solid": solid.describe(),
         }),
     }
 }

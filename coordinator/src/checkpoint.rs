@@ -11,7 +11,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Format version of the checkpoint file; bumped when [`Checkpoint`] changes.
-pub const CHECKPOINT_FORMAT: u32 = 1;
+pub const CHECKPOINT_FORMAT: u32 = 2;
 
 /// One checkpoint.
 #[derive(Debug, Clone, Serialize, Deserialize)]

@@ -79,6 +79,27 @@ struct ResumeArgs {
     slaves: SlaveArgs,
 }
 
+/// The built-in case of `coordinator run` without a SPEC (README's main command): the seed's
+/// Ch. 3 free swimmer (AR 2.5, T = 1, φ = 1.1) at reduced resolution, every length halved
+/// (L = 25, A0 = 2.5, w = 10, Δs = 1.5) with τ = 1000 fluid steps, so U0 = L/τ, the Mach
+/// number ω A0 / c_s and Re = ρ ω A0 L / μ = 250 are the seed's; the coarse box is
+/// 160 × 64 × 80 (fine units 320 × 128 × 160) with a 100 × 40 × 60 fine box. Five periods:
+/// about 3 × 10⁹ node updates, minutes on 2 cores. `--set` keys given on the command line
+/// override these.
+pub const DEFAULT_CASE: [&str; 11] = [
+    "swimmer.length=25.0",
+    "swimmer.node_spacing=1.5",
+    "actuation.period=1000.0",
+    "actuation.amplitude=2.5",
+    "fluid.viscosity=0.0015707963267948967",
+    "fluid.coarse_cells=[160, 64, 80]",
+    "fluid.fine_cells=[100, 40, 60]",
+    "fluid.fine_offset=[40.0, 44.0, 50.0]",
+    "fluid.standalone.position=[70.0, 64.0, 80.0]",
+    "fluid.free_stream=[0.008, 0.0, 0.0]",
+    "run.periods=5.0",
+];
+
 /// Default seconds per request before a slave counts as hung.
 pub const DEFAULT_TIMEOUT_S: f64 = 120.0;
 
@@ -124,7 +145,11 @@ fn check_timeout(t: f64) -> Result<f64, (i32, String)> {
 fn plan_run(args: RunArgs) -> Result<RunRequest, (i32, String)> {
     let spec = match &args.spec {
         Some(path) => Spec::load(path, &args.sets),
-        None => Spec::from_overrides(&args.sets),
+        None => {
+            let mut sets: Vec<String> = DEFAULT_CASE.iter().map(|s| s.to_string()).collect();
+            sets.extend(args.sets.iter().cloned());
+            Spec::from_overrides(&sets)
+        }
     }
     .map_err(bad)?;
     if let Some(p) = args.checkpoint_every {
@@ -135,18 +160,18 @@ fn plan_run(args: RunArgs) -> Result<RunRequest, (i32, String)> {
         }
     }
     let slaves = if args.in_process {
-        if !args.test_double_slaves {
-            return Err(bad(
-                "--in-process needs the solid and fluid libraries, which are not wired into the \
-                 coordinator yet; only --in-process --test-double-slaves works for now",
-            ));
-        }
         if args.slaves.fluid_cmd.is_some() || args.slaves.solid_cmd.is_some() {
             return Err(bad(
                 "--in-process runs no executables: drop --fluid-cmd/--solid-cmd",
             ));
         }
-        Slaves::InProcessTestDoubles
+        if args.test_double_slaves {
+            Slaves::InProcessTestDoubles
+        } else {
+            Slaves::InProcessSolvers {
+                solid: crate::solvers::SolidModel::Plate,
+            }
+        }
     } else {
         processes(&args.slaves, None)?
     };

@@ -2,15 +2,18 @@
 //! ([`master`]), the transports that reach slaves in threads or other processes
 //! ([`transport`]), launching and supervising slave executables ([`supervise`]), checkpoints
 //! ([`checkpoint`]), recording ([`record`]), progress display ([`progress`]), and the run
-//! orchestration behind the `coordinator` command ([`app`], [`cli`]). [`testing`] holds the
+//! orchestration behind the `coordinator` command ([`app`], [`cli`]), the real solvers'
+//! factories for in-process runs ([`solvers`]). [`testing`] holds the
 //! test-double slaves used by the system tests (not physics).
 
 pub mod app;
 pub mod checkpoint;
 pub mod cli;
+pub mod fluid_slave;
 pub mod master;
 pub mod progress;
 pub mod record;
+pub mod solvers;
 pub mod supervise;
 pub mod swimmer;
 pub mod testing;

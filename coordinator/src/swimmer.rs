@@ -8,7 +8,7 @@ use shared::protocol::diag;
 use shared::slave::{StepOutput, SurfaceMesh};
 
 /// Column names of a [`Row`] after `step`, in order (also the CSV header).
-pub const COLUMNS: [&str; 21] = [
+pub const COLUMNS: [&str; NCOL] = [
     "time",
     "t_over_T",
     "le_x",
@@ -30,7 +30,44 @@ pub const COLUMNS: [&str; 21] = [
     "fluid_momentum_z",
     "far_field_x",
     "max_mach",
+    "te_angle",
+    "moment_x",
+    "moment_y",
+    "moment_z",
 ];
+
+/// Number of values in a [`Row`].
+pub const NCOL: usize = 25;
+
+/// Index of each column in [`Row::values`].
+pub mod col {
+    /// t, fluid steps.
+    pub const TIME: usize = 0;
+    /// Leading-edge z.
+    pub const LE_Z: usize = 4;
+    /// Trailing-edge z.
+    pub const TE_Z: usize = 7;
+    /// Centroid x.
+    pub const CM_X: usize = 8;
+    /// Centroid z.
+    pub const CM_Z: usize = 10;
+    /// Total hydrodynamic force, x (y, z follow).
+    pub const FORCE_X: usize = 11;
+    /// Input power.
+    pub const POWER: usize = 14;
+    /// Driving force z.
+    pub const DRIVE_Z: usize = 15;
+    /// Fluid momentum x (y, z follow).
+    pub const MOMENTUM_X: usize = 16;
+    /// Far-field velocity x.
+    pub const FAR_X: usize = 19;
+    /// Largest Mach number.
+    pub const MACH: usize = 20;
+    /// Trailing-edge angle α_t, radians.
+    pub const TE_ANGLE: usize = 21;
+    /// Moment about the centroid, x (y, z follow).
+    pub const MOMENT_X: usize = 22;
+}
 
 /// One sample of the time series: the state after step `step` (time = step + 1).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -38,7 +75,7 @@ pub struct Row {
     /// Steps completed.
     pub step: u64,
     /// Values in the order of [`COLUMNS`].
-    pub values: [f64; 21],
+    pub values: [f64; NCOL],
 }
 
 /// Which nodes are the edges.
@@ -46,7 +83,10 @@ pub struct Row {
 pub struct SurfaceGeometry {
     leading: Vec<u32>,
     trailing: Vec<u32>,
-    nodes: usize,
+    /// Nodes of some triangle, ascending.
+    body: Vec<u32>,
+    /// Triangles with a trailing-edge vertex.
+    trailing_triangles: Vec<[u32; 3]>,
 }
 
 impl SurfaceGeometry {
@@ -54,25 +94,36 @@ impl SurfaceGeometry {
     /// chord, so rounding in the solid's lattice builder does not split an edge).
     pub fn from_mesh(mesh: &SurfaceMesh) -> SurfaceGeometry {
         let n = mesh.node_count();
-        let x = |i: usize| mesh.initial[6 * i];
-        let (lo, hi) = (0..n).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), i| {
-            (lo.min(x(i)), hi.max(x(i)))
-        });
+        let mut in_body = vec![false; n];
+        for t in &mesh.triangles {
+            for &i in t {
+                in_body[i as usize] = true;
+            }
+        }
+        let body: Vec<u32> = (0..n as u32).filter(|&i| in_body[i as usize]).collect();
+        let x = |i: u32| mesh.initial[6 * i as usize];
+        let (lo, hi) = body
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| {
+                (lo.min(x(i)), hi.max(x(i)))
+            });
         let tol = 1e-9 * (hi - lo).abs().max(1.0);
+        let trailing: Vec<u32> = body.iter().copied().filter(|&i| x(i) >= hi - tol).collect();
+        let trailing_triangles = mesh
+            .triangles
+            .iter()
+            .copied()
+            .filter(|t| t.iter().any(|&i| x(i) >= hi - tol))
+            .collect();
         SurfaceGeometry {
-            leading: (0..n)
-                .filter(|&i| x(i) <= lo + tol)
-                .map(|i| i as u32)
-                .collect(),
-            trailing: (0..n)
-                .filter(|&i| x(i) >= hi - tol)
-                .map(|i| i as u32)
-                .collect(),
-            nodes: n,
+            leading: body.iter().copied().filter(|&i| x(i) <= lo + tol).collect(),
+            trailing,
+            body,
+            trailing_triangles,
         }
     }
 
-    fn mean(&self, surface: &[f64], nodes: &[u32], out: &mut [f64]) {
+    fn mean(surface: &[f64], nodes: &[u32], out: &mut [f64]) {
         let mut s = [0.0; 3];
         for &i in nodes {
             for (c, v) in s.iter_mut().enumerate() {
@@ -84,6 +135,27 @@ impl SurfaceGeometry {
         }
     }
 
+    /// The trailing-edge angle atan2(−n_x, n_z) of the summed (area-weighted) normals of the
+    /// triangles touching the trailing edge.
+    fn te_angle(&self, surface: &[f64]) -> f64 {
+        let p = |i: u32| {
+            let k = 6 * i as usize;
+            [surface[k], surface[k + 1], surface[k + 2]]
+        };
+        let mut n = [0.0; 3];
+        for t in &self.trailing_triangles {
+            let (a, b, c) = (p(t[0]), p(t[1]), p(t[2]));
+            let (u, v) = (
+                [b[0] - a[0], b[1] - a[1], b[2] - a[2]],
+                [c[0] - a[0], c[1] - a[1], c[2] - a[2]],
+            );
+            n[0] += u[1] * v[2] - u[2] * v[1];
+            n[1] += u[2] * v[0] - u[0] * v[2];
+            n[2] += u[0] * v[1] - u[1] * v[0];
+        }
+        (-n[0]).atan2(n[2])
+    }
+
     /// The row after step `step`, from the new surface and both slaves' outputs.
     pub fn sample(
         &self,
@@ -93,26 +165,24 @@ impl SurfaceGeometry {
         fluid: &StepOutput,
         solid: &StepOutput,
     ) -> Row {
-        let mut v = [0.0; 21];
+        let mut v = [0.0; NCOL];
         let time = step as f64;
         v[0] = time;
         v[1] = time / period;
-        self.mean(surface, &self.leading, &mut v[2..5]);
-        self.mean(surface, &self.trailing, &mut v[5..8]);
-        let mut cm = [0.0; 3];
-        for i in 0..self.nodes {
-            for (c, m) in cm.iter_mut().enumerate() {
-                *m += surface[6 * i + c];
+        Self::mean(surface, &self.leading, &mut v[2..5]);
+        Self::mean(surface, &self.trailing, &mut v[5..8]);
+        Self::mean(surface, &self.body, &mut v[8..11]);
+        // Forces on every node (auxiliary nodes carry none from a fluid that only sees
+        // triangles, but a sum over all keeps the momentum balance exact regardless).
+        let (mut f, mut m) = ([0.0; 3], [0.0; 3]);
+        for (fk, sk) in fluid.data.chunks_exact(3).zip(surface.chunks_exact(6)) {
+            let r = [sk[0] - v[8], sk[1] - v[9], sk[2] - v[10]];
+            for c in 0..3 {
+                f[c] += fk[c];
             }
-        }
-        for (c, m) in cm.iter().enumerate() {
-            v[8 + c] = m / self.nodes as f64;
-        }
-        let mut f = [0.0; 3];
-        for i in 0..self.nodes {
-            for (c, fc) in f.iter_mut().enumerate() {
-                *fc += fluid.data[3 * i + c];
-            }
+            m[0] += r[1] * fk[2] - r[2] * fk[1];
+            m[1] += r[2] * fk[0] - r[0] * fk[2];
+            m[2] += r[0] * fk[1] - r[1] * fk[0];
         }
         v[11..14].copy_from_slice(&f);
         v[14] = solid.diagnostics[diag::SOLID_INPUT_POWER];
@@ -122,6 +192,8 @@ impl SurfaceGeometry {
         );
         v[19] = fluid.diagnostics[diag::FLUID_FAR_FIELD_X];
         v[20] = fluid.diagnostics[diag::FLUID_MAX_MACH];
+        v[col::TE_ANGLE] = self.te_angle(surface);
+        v[col::MOMENT_X..col::MOMENT_X + 3].copy_from_slice(&m);
         Row { step, values: v }
     }
 }

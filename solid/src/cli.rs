@@ -36,6 +36,62 @@ enum Command {
     Bench(BenchArgs),
     /// Calibrates swimmer.sloped_edge_factor of a trapezoid against the Kirchhoff plate.
     Calibrate(CalibrateArgs),
+    /// Serves the plate (or `--model rigid`) to a coordinator over iceoryx2 (docs/PROTOCOL.md);
+    /// started by `coordinator run`, which passes the spec and the service names.
+    Slave(SlaveArgs),
+}
+
+/// Which structural model `solid slave` serves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Model {
+    /// The lattice spring plate of the spec's [swimmer] and [actuation].
+    Plate,
+    /// A rigid flat plate with prescribed translation and pitch (crate::rigid).
+    Rigid,
+}
+
+#[derive(Debug, Args)]
+struct SlaveArgs {
+    /// The structural model.
+    #[arg(long, value_enum, default_value_t = Model::Plate)]
+    model: Model,
+    /// Rigid: chord c (default swimmer.length).
+    #[arg(long)]
+    chord: Option<f64>,
+    /// Rigid: span s (default the swimmer's leading-edge width).
+    #[arg(long)]
+    span: Option<f64>,
+    /// Rigid: node spacing (default swimmer.node_spacing).
+    #[arg(long)]
+    spacing: Option<f64>,
+    /// Rigid: pivot as a fraction of the chord from the leading edge.
+    #[arg(long, default_value_t = 0.5)]
+    pivot: f64,
+    /// Rigid: the hovering stroke of METHOD.md §6.1 (x amplitude 1.4 c, α = π/2 + π/4 sin ωt);
+    /// the amplitude and pitch options below are then ignored.
+    #[arg(long)]
+    hovering: bool,
+    /// Rigid: x translation amplitude X in x(t) = X cos(ωt + φ_x).
+    #[arg(long, default_value_t = 0.0)]
+    x_amplitude: f64,
+    /// Rigid: φ_x, radians.
+    #[arg(long, default_value_t = 0.0)]
+    x_phase: f64,
+    /// Rigid: z translation amplitude Z in z(t) = Z cos(ωt + φ_z).
+    #[arg(long, default_value_t = 0.0)]
+    z_amplitude: f64,
+    /// Rigid: φ_z, radians.
+    #[arg(long, default_value_t = 0.0)]
+    z_phase: f64,
+    /// Rigid: mean pitch α0 in α(t) = α0 + β sin(ωt + φ), radians.
+    #[arg(long, default_value_t = 0.0)]
+    pitch_mean: f64,
+    /// Rigid: pitch amplitude β, radians.
+    #[arg(long, default_value_t = 0.0)]
+    pitch_amplitude: f64,
+    /// Rigid: pitch phase φ, radians.
+    #[arg(long, default_value_t = 0.0)]
+    pitch_phase: f64,
 }
 
 #[derive(Debug, Args)]
@@ -186,6 +242,7 @@ fn dispatch(cli: Cli) -> Result<(), Failure> {
         Command::Modal(a) => cmd_modal(a),
         Command::Bench(a) => cmd_bench(a),
         Command::Calibrate(a) => cmd_calibrate(a),
+        Command::Slave(a) => cmd_slave(a),
     }
 }
 
@@ -505,4 +562,35 @@ pub fn centreline_csv(plate: &Plate) -> String {
         );
     }
     s
+}
+
+fn cmd_slave(a: SlaveArgs) -> Result<(), Failure> {
+    use shared::protocol::server::serve_from_env;
+    use shared::slave::Role;
+    let served = match a.model {
+        Model::Plate => serve_from_env(Role::Solid, crate::slave::PlateSlave::new),
+        Model::Rigid => {
+            let o = crate::rigid::RigidOptions {
+                chord: a.chord,
+                span: a.span,
+                spacing: a.spacing,
+                pivot: a.pivot,
+                hovering: a.hovering,
+                x_amplitude: a.x_amplitude,
+                x_phase: a.x_phase,
+                z_amplitude: a.z_amplitude,
+                z_phase: a.z_phase,
+                pitch_mean: a.pitch_mean,
+                pitch_amplitude: a.pitch_amplitude,
+                pitch_phase: a.pitch_phase,
+            };
+            serve_from_env(Role::Solid, |spec: &Spec| {
+                crate::rigid::RigidSlave::new(o.config(spec))
+            })
+        }
+    };
+    served.map_err(|e| match e {
+        shared::protocol::server::ServeError::NoPrefix => input(e),
+        other => runtime(other),
+    })
 }

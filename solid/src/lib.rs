@@ -25,8 +25,9 @@
 //! (eqs. 44–46 and the plate measures), [`modal`] (natural frequencies), [`statics`]
 //! (dynamic relaxation, sloped-edge calibration), [`kirchhoff`] (the independent Ritz plate
 //! reference), [`slave`] (the [`shared::slave::Slave`] lifecycle for the coordinator),
-//! [`loads`] (the CSV load series of `solid run`). The equations are
-//! those of docs/method-solid.md, numbered as in the dissertation.
+//! [`loads`] (the CSV load series of `solid run`), [`rigid`] (a rigid plate with prescribed
+//! translation and pitch: the second structural model, `solid slave --model rigid`). The
+//! equations are those of docs/method-solid.md, numbered as in the dissertation.
 
 pub mod actuation;
 pub mod cli;
@@ -39,6 +40,7 @@ pub mod lattice;
 pub mod loads;
 pub mod modal;
 pub mod pipeline;
+pub mod rigid;
 pub mod slave;
 pub mod statics;
 

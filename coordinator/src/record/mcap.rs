@@ -162,7 +162,7 @@ mod tests {
         for step in 1..=20u64 {
             rec.rows.push(Row {
                 step,
-                values: [step as f64; 21],
+                values: [step as f64; crate::swimmer::NCOL],
             });
             if step % 5 == 0 {
                 rec.frames.push(crate::record::Frame {

@@ -10,6 +10,7 @@
 
 use super::Recorder;
 use crate::master::Timing;
+use crate::swimmer::col;
 use serde::Serialize;
 use shared::Spec;
 
@@ -46,6 +47,15 @@ pub struct PeriodMeasures {
     /// Half the peak-to-peak driving force (z) on the leading edge over F0.
     #[serde(rename = "drive_force_amplitude_over_F0")]
     pub drive_force_amplitude_over_f0: f64,
+    /// Half the peak-to-peak trailing-edge angle α_t, radians.
+    pub te_angle: f64,
+    /// α_r = arctan(ω A0 / U), radians (the angle of the leading edge's relative velocity).
+    pub relative_angle: f64,
+    /// Mean hydrodynamic moment about the centroid (x, y, z), lattice units.
+    pub mean_moment: [f64; 3],
+    /// Mean moment over F0 L.
+    #[serde(rename = "mean_moment_over_F0L")]
+    pub mean_moment_over_f0l: [f64; 3],
 }
 
 /// Phase θ of a signal x(t) ≈ X cos(ωt − θ) sampled at `t`, from its first Fourier
@@ -125,15 +135,27 @@ pub fn per_period(rec: &Recorder, spec: &Spec) -> Vec<PeriodMeasures> {
             st_leading: 2.0 * freq * a0 / u,
             st_trailing: 2.0 * freq * delta_t / u,
             drive_force_amplitude_over_f0: half_range(15) / f0,
+            te_angle: half_range(col::TE_ANGLE),
+            relative_angle: (omega * a0 / u).atan(),
+            mean_moment: [0, 1, 2].map(|c| mean(col::MOMENT_X + c)),
+            mean_moment_over_f0l: [0, 1, 2].map(|c| mean(col::MOMENT_X + c) / (f0 * l)),
         });
     }
     out
 }
 
-/// Index of the first steady period: U changes by < 1 % per period from there on.
-pub fn first_steady(periods: &[PeriodMeasures]) -> Option<usize> {
+/// Index of the first steady period: U changes by < 1 % per period from there on (with the
+/// leading edge held, U is no measure; the trailing-edge amplitude is used instead).
+pub fn first_steady(periods: &[PeriodMeasures], held: bool) -> Option<usize> {
+    let key = |p: &PeriodMeasures| {
+        if held {
+            p.te_amplitude_over_a0
+        } else {
+            p.u_over_u0
+        }
+    };
     let changes_little = |k: usize| {
-        let (a, b) = (periods[k - 1].u_over_u0, periods[k].u_over_u0);
+        let (a, b) = (key(&periods[k - 1]), key(&periods[k]));
         (b - a).abs() <= 0.01 * b.abs().max(1e-12)
     };
     (1..periods.len()).find(|&start| (start..periods.len()).all(changes_little))
@@ -149,7 +171,8 @@ pub fn build(
     slaves: serde_json::Value,
 ) -> serde_json::Value {
     let periods = per_period(rec, spec);
-    let steady = first_steady(&periods).map(|first| {
+    let held = spec.actuation.leading_edge == shared::spec::LeadingEdge::Held;
+    let steady = first_steady(&periods, held).map(|first| {
         let s = &periods[first..];
         let n = s.len() as f64;
         let m = |f: &dyn Fn(&PeriodMeasures) -> f64| s.iter().map(f).sum::<f64>() / n;
@@ -170,6 +193,10 @@ pub fn build(
                 m(&|p| p.mean_force_over_f0[1]),
                 m(&|p| p.mean_force_over_f0[2]),
             ],
+            "te_angle": m(&|p| p.te_angle),
+            "relative_angle": m(&|p| p.relative_angle),
+            "mean_moment": ([0, 1, 2].map(|c| m(&|p| p.mean_moment[c]))),
+            "mean_moment_over_F0L": ([0, 1, 2].map(|c| m(&|p| p.mean_moment_over_f0l[c]))),
         })
     });
     let last = rec.rows.last().map(|r| r.values.to_vec());
@@ -186,7 +213,6 @@ pub fn build(
         }),
         "steady": steady,
         "per_period": periods,
-        "not_yet_computed": ["te_angle", "mean moment components"],
         "timing": {
             "fluid_s": timing.fluid_s,
             "solid_s": timing.solid_s,
@@ -225,7 +251,7 @@ mod tests {
         let mut rec = Recorder::new(&mesh, tau, 5);
         for step in 1..=120u64 {
             let t = step as f64;
-            let mut v = [0.0; 21];
+            let mut v = [0.0; crate::swimmer::NCOL];
             v[0] = t;
             v[4] = a0 * (w_t * t).cos();
             v[7] = v[4] + d_amp * (w_t * t - lag).cos();
@@ -262,7 +288,7 @@ mod tests {
         }
         // The first period starts from its own first sample, one step short of a period.
         assert!((periods[0].u_over_u0 - u / u0 * 39.0 / 40.0).abs() < 1e-12);
-        assert_eq!(first_steady(&periods), Some(2));
+        assert_eq!(first_steady(&periods, false), Some(2));
     }
 
     #[test]

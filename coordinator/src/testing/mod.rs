@@ -18,7 +18,7 @@ pub use solid::TestSolid;
 /// Short test strokes (τ = 20–40 fluid steps) at the default φ = 1.1 would need a plate so stiff
 /// that the spec refuses its solid time step; the test doubles ignore the rigidity, so tests
 /// give a soft one explicitly (a `--set` override, replacing `frequency_ratio`).
-pub const TEST_RIGIDITY: &str = "swimmer.bending_rigidity=1e4";
+pub const TEST_RIGIDITY: &str = "swimmer.bending_rigidity=1e3";
 
 /// bincode configuration of the test doubles' state blobs.
 pub(crate) fn state_config() -> bincode::config::Configuration {

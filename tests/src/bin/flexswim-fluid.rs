@@ -1,0 +1,22 @@
+//! The fluid slave executable the system tests launch: serves the lattice Boltzmann fluid
+//! (`coordinator::fluid_slave::FluidSlave`, the same type `--in-process` runs) over iceoryx2,
+//! writing field snapshots into `FLEXSWIM_OUTPUT_DIR` when the coordinator names one.
+//! Arguments after the program name are ignored (tests pass `--tag RUN_ID` to find it).
+use coordinator::fluid_slave::FluidSlave;
+use shared::protocol::server::serve_from_env;
+use shared::protocol::ENV_OUTPUT_DIR;
+use shared::slave::Role;
+
+fn main() {
+    let out = std::env::var_os(ENV_OUTPUT_DIR).map(std::path::PathBuf::from);
+    if let Err(e) = serve_from_env(Role::Fluid, |spec| FluidSlave::new(spec, out)) {
+        eprintln!("flexswim-fluid: {e}");
+        std::process::exit(
+            if matches!(e, shared::protocol::server::ServeError::NoPrefix) {
+                2
+            } else {
+                1
+            },
+        );
+    }
+}
