@@ -2,8 +2,9 @@
 //! simulations of Johnson & Patel (1999) and Mittal et al. (2008) (tests/data/, with
 //! provenance). The sphere sits inside the fine box of a two-level grid in a periodic coarse box.
 //!
-//! CI runs a small case (D = 8, box 12 D wide, Re = 20) and checks it within its documented
-//! error; the full-size cases are `#[ignore]`d:
+//! CI runs a small case (D = 8, box 16 D long and 12 D wide, Re = 20, within 5 % of the
+//! correlation; measured −0.5 %); the full-size cases (D = 12, box 32 D long, 16 D wide) are
+//! `#[ignore]`d:
 //! `cargo test -p fluid --release --test validation sphere_full -- --ignored --nocapture`
 //! (about 10 minutes per Reynolds number on 2 cores).
 
@@ -37,9 +38,12 @@ fn reference(file: &str, re: f64) -> Option<f64> {
 }
 
 /// Drag coefficient of a sphere of diameter `d` at `re` with free stream `u`, coarse box of
-/// `coarse` cells, fine box of `fine` nodes centred on the sphere, mean over the last fifth of
-/// `steps` fine steps.
-fn sphere_cd(d: f64, re: f64, u: f64, coarse: [usize; 3], fine: [usize; 3], steps: usize) -> f64 {
+/// `coarse` cells, fine box of `fine` nodes around the sphere. In a periodic box the wake comes
+/// back to the sphere after one box length L_x / U and lowers its drag (by 30 % within three
+/// passes at Re = 100 in a 12 D box), so the run stops at 0.95 L_x / U and the mean is taken
+/// over the last 35 % of it, before the wake returns.
+fn sphere_cd(d: f64, re: f64, u: f64, coarse: [usize; 3], fine: [usize; 3]) -> f64 {
+    let steps = (0.95 * 2.0 * coarse[0] as f64 / u) as usize;
     let nu = u * d / re;
     let offset = [0, 1, 2].map(|a| ((coarse[a] * 2 - fine[a]) / 4) * 2);
     // Sphere a third of the way into the fine box in x, centred in y and z, off-lattice.
@@ -59,7 +63,7 @@ fn sphere_cd(d: f64, re: f64, u: f64, coarse: [usize; 3], fine: [usize; 3], step
     let (mut sum, mut count) = (0.0, 0);
     for step in 0..steps {
         let fx: f64 = s.step(&verts, &vel).unwrap().iter().map(|f| f[0]).sum();
-        if step >= steps - steps / 5 {
+        if step >= steps * 60 / 100 {
             sum += fx;
             count += 1;
         }
@@ -82,13 +86,13 @@ fn report(re: f64, cd: f64) -> (f64, f64) {
 
 #[test]
 fn sphere_small_re20_drag() {
-    let cd = sphere_cd(8.0, 20.0, 0.04, [48, 48, 48], [32, 32, 32], 3000);
+    let cd = sphere_cd(8.0, 20.0, 0.04, [64, 48, 48], [32, 32, 32]);
     let (cgw, _) = report(20.0, cd);
-    assert!((cd / cgw - 1.0).abs() < 0.10, "C_D = {cd}, CGW {cgw}");
+    assert!((cd / cgw - 1.0).abs() < 0.05, "C_D = {cd}, CGW {cgw}");
 }
 
 fn full_size(re: f64, u: f64) {
-    let cd = sphere_cd(12.0, re, u, [96, 96, 96], [64, 48, 48], 8_000);
+    let cd = sphere_cd(12.0, re, u, [192, 96, 96], [64, 48, 48]);
     let (cgw, data) = report(re, cd);
     assert!(
         (cd / cgw - 1.0).abs() < 0.05 && (cd / data - 1.0).abs() < 0.05,
@@ -96,15 +100,14 @@ fn full_size(re: f64, u: f64) {
     );
 }
 
-/// D = 12, box 16 D, τ_f = 0.554, 8000 fine steps. Measured: C_D = 2.577, −5.8 % from
-/// Clift–Grace–Weber (the published data start at Re = 25); fails the 5 % bound.
+/// D = 12, τ_f = 0.554 (the published simulations start at Re = 25; Clift–Grace–Weber only).
 #[test]
 #[ignore = "full size, minutes: see the module doc"]
 fn sphere_full_re20() {
     full_size(20.0, 0.03);
 }
 
-/// D = 12, box 16 D, τ_f = 0.518, 8000 fine steps.
+/// D = 12, τ_f = 0.518.
 #[test]
 #[ignore = "full size, minutes: see the module doc"]
 fn sphere_full_re100() {
