@@ -84,11 +84,14 @@ struct ResumeArgs {
 /// (L = 25, A0 = 2.5, w = 10, Δs = 1.5) with τ = 1000 fluid steps, so U0 = L/τ, the Mach
 /// number ω A0 / c_s and Re = ρ ω A0 L / μ = 250 are the seed's; the coarse box is
 /// 160 × 64 × 80 (fine units 320 × 128 × 160) with a 100 × 40 × 60 fine box. Five periods:
-/// about 3 × 10⁹ node updates, minutes on 2 cores. `--set` keys given on the command line
-/// override these.
-pub const DEFAULT_CASE: [&str; 11] = [
+/// about 3 × 10⁹ node updates, minutes on 2 cores. The dashpot is 0.2 of critical: with the
+/// default 0.01 this coarse plate (L/Δs ≈ 17) diverges after about 450 coupled steps (a
+/// high-frequency in-plane mode of the explicit coupling; measured). `--set` keys given on
+/// the command line override these.
+pub const DEFAULT_CASE: [&str; 12] = [
     "swimmer.length=25.0",
     "swimmer.node_spacing=1.5",
+    "swimmer.dashpot=0.2",
     "actuation.period=1000.0",
     "actuation.amplitude=2.5",
     "fluid.viscosity=0.0015707963267948967",

@@ -24,6 +24,10 @@ use shared::slave::{Role, SetUpReply, Slave, SlaveError, StepInput, StepOutput, 
 use shared::Spec;
 use std::path::PathBuf;
 
+/// Largest surface velocity component accepted, fine units per step (Mach 0.52): the
+/// boundary scheme needs the surface to cross well under one node per step.
+pub const MAX_SURFACE_SPEED: f64 = 0.3;
+
 /// The fluid solver behind the slave lifecycle.
 pub struct FluidSlave {
     spec: Spec,
@@ -259,6 +263,23 @@ impl Slave for FluidSlave {
                 p[a] = s[a] + self.placement[a];
                 v[a] = s[3 + a];
             }
+        }
+        // A diverging plate is stopped here with its node and step, before the link search
+        // sweeps the lattice over an exploding bounding box.
+        if let Some((k, v)) = self
+            .velocities
+            .iter()
+            .enumerate()
+            .find(|(_, v)| v.iter().any(|c| !(c.abs() <= MAX_SURFACE_SPEED)))
+        {
+            return Err(SlaveError::Numerical {
+                step: input.step,
+                message: format!(
+                    "surface node {k} moves at {v:?} (> {MAX_SURFACE_SPEED} per step, Mach \
+                     {:.2}): the plate is unstable",
+                    MAX_SURFACE_SPEED * 3f64.sqrt()
+                ),
+            });
         }
         let forces = solver
             .step(&self.positions, &self.velocities)

@@ -48,3 +48,5 @@ pub fn cpu_ticks(pid: u32) -> u64 {
     // Fields 14 and 15 of stat(5) (utime, stime) are the 12th and 13th after the name.
     fields[11].parse::<u64>().unwrap() + fields[12].parse::<u64>().unwrap()
 }
+
+pub mod hovering;

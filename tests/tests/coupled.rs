@@ -225,3 +225,84 @@ fn coupled_momentum_balance_float64() {
         );
     }
 }
+
+/// Runs the hovering case `h` with the rigid plate as `solid slave --model rigid` and
+/// returns the mean (C_L, C_D) over t/T = 1–4 with the references' means.
+fn hovering_means(h: &system_tests::hovering::Hovering, name: &str) -> [[f64; 2]; 3] {
+    use system_tests::hovering::{data_dir, reference, window_mean};
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join(name);
+    let id = unique_run_id(name);
+    let mut a: Vec<String> = vec!["run".into(), "--out".into(), out.display().to_string()];
+    for s in h.sets() {
+        a.extend(["--set".into(), s]);
+    }
+    a.extend([
+        "--quiet".into(),
+        "--fluid-cmd".into(),
+        format!("{FLUID} --tag {id}"),
+        "--solid-cmd".into(),
+        format!("{SOLID} {}", h.solid_args()),
+        "--run-id".into(),
+        id.clone(),
+    ]);
+    ok(&coordinator(&a), "hovering run");
+    let c = h.coefficients(&out).unwrap();
+    let lift: Vec<[f64; 2]> = c.iter().map(|r| [r[0], r[1]]).collect();
+    let drag: Vec<[f64; 2]> = c.iter().map(|r| [r[0], r[2]]).collect();
+    let ours = [window_mean(&lift, 1.0, 4.0), window_mean(&drag, 1.0, 4.0)];
+    let mean_of = |f: &str| window_mean(&reference(&data_dir().join(f)).unwrap(), 1.0, 4.0);
+    let li = [
+        mean_of("li_et_al_2015_flapping_liftCoefficientRe75.dat"),
+        mean_of("li_et_al_2015_flapping_dragCoefficientRe75.dat"),
+    ];
+    let eldredge = [
+        mean_of("eldredge_2007_flapping_liftCoefficientRe75.dat"),
+        mean_of("eldredge_2007_flapping_dragCoefficientRe75.dat"),
+    ];
+    eprintln!("hovering {name}: C_L, C_D = {ours:?}; Li et al. {li:?}; Eldredge {eldredge:?}");
+    [ours, li, eldredge]
+}
+
+fn assert_within(ours: [f64; 2], refs: [f64; 2], tol: f64, who: &str) {
+    for (k, what) in ["C_L", "C_D"].iter().enumerate() {
+        let rel = ours[k] / refs[k] - 1.0;
+        assert!(
+            rel.abs() <= tol,
+            "{what}: {} vs {who} {}: {:+.1} % (tolerance {:.0} %)",
+            ours[k],
+            refs[k],
+            100.0 * rel,
+            100.0 * tol
+        );
+    }
+}
+
+/// Hovering validation at the CI size (c = 10, box 16 c, 4 strokes, ~1 min on 2 cores):
+/// mean C_L and C_D over t/T = 1–4 within 10 % of Li et al. (2015).
+#[test]
+fn hovering_rigid_plate_matches_li_et_al() {
+    let h = system_tests::hovering::Hovering {
+        chord: 10,
+        box_cells: 160,
+        periods: 4.0,
+    };
+    let [ours, li, _] = hovering_means(&h, "hover-ci");
+    assert_within(ours, li, 0.10, "Li et al. 2015");
+}
+
+/// Hovering validation at the full size of docs/STUDIES.md (c = 16, box 16 c, 4 strokes,
+/// about 2 min on 2 cores): within 10 % of both Li et al. (2015) and Eldredge (2007).
+/// `cargo test --release -p system-tests --test coupled -- --ignored hovering_full`
+#[test]
+#[ignore = "about 2 minutes; run it with -- --ignored hovering_full"]
+fn hovering_full_size_matches_li_and_eldredge() {
+    let h = system_tests::hovering::Hovering {
+        chord: 16,
+        box_cells: 256,
+        periods: 4.0,
+    };
+    let [ours, li, eldredge] = hovering_means(&h, "hover-full");
+    assert_within(ours, li, 0.10, "Li et al. 2015");
+    assert_within(ours, eldredge, 0.10, "Eldredge 2007");
+}

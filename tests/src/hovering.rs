@@ -1,0 +1,147 @@
+//! The hovering validation case (METHOD.md §6.1; Wang, Birch & Dickinson 2004): its
+//! `coordinator run` arguments for a chord of `c` lattice units, the force coefficients
+//! from a run's `timeseries.csv`, and the published reference histories in `tests/data/`.
+//!
+//! Case: x(t) = (A0/2) cos 2πft, α(t) = π/2 + (π/4) sin 2πft, A0 = 2.8 c, Re = π f A0 c / ν
+//! = 75, in a periodic box of `box_cells` × 6 × `box_cells` fine nodes (the bar spans the
+//! periodic y direction, so the flow is 2D); U_max = π f A0 = 0.06 (Mach 0.10). C_L = F_z /
+//! (½ ρ U_max² c s) / 1.2 and C_D = −sign(ẋ) F_x / (½ ρ U_max² c s) / 1.4, s the box's span
+//! (6), 1.2 and 1.4 the quasi-steady maxima the references divide by.
+
+use std::path::Path;
+
+/// Span of the periodic box (fine nodes); the rigid mesh reaches one node past each face so
+/// every link of the box that crosses the bar finds it.
+pub const SPAN: usize = 6;
+
+/// Largest plate speed, fine units per step (Mach 0.10).
+pub const U_MAX: f64 = 0.06;
+
+/// The hovering case for chord `c` in a `box_cells`² box, `periods` strokes.
+pub struct Hovering {
+    /// Chord, fine units.
+    pub chord: usize,
+    /// Box edge in x and z, fine nodes.
+    pub box_cells: usize,
+    /// Strokes to run.
+    pub periods: f64,
+}
+
+impl Hovering {
+    /// Stroke period τ (whole fluid steps) giving U_max.
+    pub fn period(&self) -> f64 {
+        (std::f64::consts::PI * 2.8 * self.chord as f64 / U_MAX).round()
+    }
+
+    /// Stroke amplitude A0 = 2.8 c.
+    pub fn a0(&self) -> f64 {
+        2.8 * self.chord as f64
+    }
+
+    /// The actual U_max = π A0 / τ.
+    pub fn u_max(&self) -> f64 {
+        std::f64::consts::PI * self.a0() / self.period()
+    }
+
+    /// `--set` values of the case. The [swimmer] keys only keep the (unused) lattice spring
+    /// plate of the spec valid and inside the box; the rigid model takes its own geometry.
+    pub fn sets(&self) -> Vec<String> {
+        let (c, n) = (self.chord as f64, self.box_cells);
+        let nu = self.u_max() * c / 75.0;
+        vec![
+            "fluid.levels=1".into(),
+            format!("fluid.fine_cells=[{n}, {SPAN}, {n}]"),
+            format!("fluid.coarse_cells=[{n}, {SPAN}, {n}]"),
+            "fluid.fine_offset=[0.0, 0.0, 0.0]".into(),
+            format!("fluid.viscosity={nu}"),
+            "fluid.free_stream=[0.0, 0.0, 0.0]".into(),
+            // Stroke centre (the pivot at mid-chord) in the middle of the box.
+            format!(
+                "fluid.standalone.position=[{}, {}, {}]",
+                n as f64 / 2.0 - c / 2.0,
+                SPAN as f64 / 2.0,
+                n as f64 / 2.0
+            ),
+            format!("swimmer.length={c}"),
+            "swimmer.aspect_ratio=20.0".into(),
+            "swimmer.node_spacing=0.5".into(),
+            "swimmer.bending_rigidity=0.01".into(),
+            format!("actuation.period={}", self.period()),
+            format!("run.periods={}", self.periods),
+            "run.output_interval=100".into(),
+        ]
+    }
+
+    /// Arguments of `<solid> slave …` for the rigid hovering plate.
+    pub fn solid_args(&self) -> String {
+        format!(
+            "slave --model rigid --hovering --chord {} --span {} --spacing 1",
+            self.chord,
+            SPAN + 2
+        )
+    }
+
+    /// (t/T, C_L, C_D) of every step of a finished run in `dir`. The force of step n acts
+    /// while the bar moves from t = n to n + 1; it is dated at the middle, n + ½.
+    pub fn coefficients(&self, dir: &Path) -> Result<Vec<[f64; 3]>, String> {
+        let text = std::fs::read_to_string(dir.join("timeseries.csv"))
+            .map_err(|e| format!("{}: {e}", dir.display()))?;
+        let mut lines = text.lines();
+        let head: Vec<&str> = lines.next().ok_or("empty timeseries")?.split(',').collect();
+        let col = |name: &str| {
+            head.iter()
+                .position(|h| *h == name)
+                .ok_or(format!("no column {name}"))
+        };
+        let (ct, cx, cz) = (col("time")?, col("force_x")?, col("force_z")?);
+        let tau = self.period();
+        let w = 2.0 * std::f64::consts::PI / tau;
+        let q = 0.5 * self.u_max().powi(2) * self.chord as f64 * SPAN as f64;
+        lines
+            .map(|l| {
+                let v: Vec<f64> = l
+                    .split(',')
+                    .map(|s| s.parse::<f64>().map_err(|e| e.to_string()))
+                    .collect::<Result<_, _>>()?;
+                let t = v[ct] - 0.5;
+                let xdot = -0.5 * self.a0() * w * (w * t).sin();
+                Ok([t / tau, v[cz] / q / 1.2, -xdot.signum() * v[cx] / q / 1.4])
+            })
+            .collect()
+    }
+}
+
+/// (t/T, value) rows of a reference file (`#` comment lines skipped).
+pub fn reference(path: &Path) -> Result<Vec<[f64; 2]>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    text.lines()
+        .filter(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty())
+        .map(|l| {
+            let mut it = l.split_whitespace().map(str::parse::<f64>);
+            match (it.next(), it.next()) {
+                (Some(Ok(t)), Some(Ok(v))) => Ok([t, v]),
+                _ => Err(format!("{}: bad line {l:?}", path.display())),
+            }
+        })
+        .collect()
+}
+
+/// Time average of a sampled history over [t0, t1] (trapezoid rule on the samples inside).
+pub fn window_mean(samples: &[[f64; 2]], t0: f64, t1: f64) -> f64 {
+    let inside: Vec<&[f64; 2]> = samples
+        .iter()
+        .filter(|s| s[0] >= t0 && s[0] <= t1)
+        .collect();
+    let (mut area, mut span) = (0.0, 0.0);
+    for w in inside.windows(2) {
+        let dt = w[1][0] - w[0][0];
+        area += 0.5 * dt * (w[0][1] + w[1][1]);
+        span += dt;
+    }
+    area / span
+}
+
+/// Directory of this crate's reference data.
+pub fn data_dir() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("data")
+}
