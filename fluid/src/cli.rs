@@ -31,6 +31,9 @@ pub enum Command {
         #[arg(long)]
         quiet: bool,
     },
+    /// Serve the fluid as a co-simulation slave over iceoryx2 (launched by the coordinator,
+    /// which passes the service names in the environment; docs/PROTOCOL.md).
+    Slave,
     /// Memory bandwidth and solver MLUPS, f32 and f64, with the roofline fraction.
     Bench {
         /// Print the report as JSON.

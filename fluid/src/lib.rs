@@ -47,6 +47,7 @@ pub mod real;
 pub mod refinement;
 pub mod run;
 pub mod safety;
+pub mod slave;
 pub mod solver;
 pub mod standalone;
 pub mod surface;

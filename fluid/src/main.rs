@@ -1,6 +1,6 @@
-//! The `fluid` executable: a thin command line over the `fluid` library. Exit codes: 0 done,
-//! 1 the run failed (unstable flow, I/O), 2 bad input (arguments, spec, grid too large,
-//! existing output folder).
+//! The `fluid` executable: a thin command line over the `fluid` library (`run`, `slave`,
+//! `bench`). Exit codes: 0 done, 1 the run failed (unstable flow, I/O, transport), 2 bad input
+//! (arguments, spec, grid too large, existing output folder, no service names for `slave`).
 
 mod cli;
 
@@ -46,6 +46,20 @@ fn main() -> ExitCode {
                 Err(e) => {
                     eprintln!("fluid: {e}");
                     ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
+                }
+            }
+        }
+        Command::Slave => {
+            let out =
+                std::env::var_os(shared::protocol::ENV_OUTPUT_DIR).map(std::path::PathBuf::from);
+            match shared::protocol::server::serve_from_env(shared::slave::Role::Fluid, |spec| {
+                fluid::slave::FluidSlave::new(spec, out)
+            }) {
+                Ok(()) => ExitCode::SUCCESS,
+                Err(e) => {
+                    eprintln!("fluid slave: {e}");
+                    let bad_input = matches!(e, shared::protocol::server::ServeError::NoPrefix);
+                    ExitCode::from(if bad_input { 2 } else { 1 })
                 }
             }
         }

@@ -116,6 +116,14 @@ fn bad_inputs_exit_2_naming_the_field() {
     let (code, err) = run_with(dir.path(), SMALL, &[]);
     assert_eq!(code, 2);
     assert!(err.contains("already exists"), "{err}");
+    // `fluid slave` outside a coordinator has no service names.
+    let o = Command::new(BIN)
+        .arg("slave")
+        .env_remove("FLEXSWIM_SERVICE_PREFIX")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("FLEXSWIM_SERVICE_PREFIX"));
     // clap's own argument errors also exit 2.
     let o = Command::new(BIN).args(["run", "--spec"]).output().unwrap();
     assert_eq!(o.status.code(), Some(2));

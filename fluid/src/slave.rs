@@ -1,0 +1,358 @@
+//! `fluid slave` (and the coordinator's in-process runs): the fluid as a co-simulation slave ([`shared::slave::Slave`], role `Fluid`): it places the
+//! solid's plate-local surface in the fluid, takes one fluid step per `DoStep` with the surface
+//! as the moving boundary, returns the force of the fluid on every surface node, and fills the
+//! fluid diagnostic slots of docs/PROTOCOL.md §4.3 (fluid momentum, far-field velocity,
+//! largest Mach number, node updates); field snapshots (VTK) go to the output directory the
+//! coordinator names.
+//!
+//! Placement: the solid speaks plate-local coordinates (leading edge at x = 0, centre line
+//! y = 0, rest plane z = 0); the fluid's global frame is fine units from the coarse box's lower
+//! corner. A surface point p is at p + `fluid.standalone_position()` in the fluid (the
+//! `[fluid.standalone] position` key, default 50 units behind the fine box's −x face, centred
+//! in y and z). Forces are frame-independent.
+//!
+//! Diagnostics that need a pass over the whole field (momentum, Mach) are refreshed on the
+//! steps that complete a `run.output_interval` (and on the first step), and held in between;
+//! the far-field velocity, a plane average, is measured every step.
+//!
+//! Written by the coordinator work as `coordinator/src/fluid_slave.rs`; kept here so the `fluid`
+//! executable can serve it (`fluid slave`) without a dependency cycle. One copy should go.
+
+use crate::api::FluidSolver;
+use crate::level::Level;
+use crate::output::vtk::{self, ArrayData, DataArray, ImageData, PolyData};
+use crate::real::Real;
+use shared::protocol::{diag, DIAGNOSTIC_SLOTS};
+use shared::slave::{Role, SetUpReply, Slave, SlaveError, StepInput, StepOutput, SurfaceMesh};
+use shared::Spec;
+use std::path::PathBuf;
+
+/// Largest surface velocity component accepted, fine units per step (Mach 0.52): the
+/// boundary scheme needs the surface to cross well under one node per step.
+pub const MAX_SURFACE_SPEED: f64 = 0.3;
+
+/// The fluid solver behind the slave lifecycle.
+pub struct FluidSlave {
+    spec: Spec,
+    out_dir: Option<PathBuf>,
+    placement: [f64; 3],
+    solver: Option<FluidSolver>,
+    triangles: Vec<[u32; 3]>,
+    positions: Vec<[f64; 3]>,
+    velocities: Vec<[f64; 3]>,
+    held: Held,
+}
+
+/// Field-wide diagnostics held between refreshes.
+#[derive(Debug, Clone, Copy, Default)]
+struct Held {
+    momentum: [f64; 3],
+    max_mach: f64,
+}
+
+impl FluidSlave {
+    /// Instantiates from the resolved spec; the solver itself is built at set-up, when the
+    /// mesh is known. `out_dir` receives VTK snapshots every `run.field_interval` steps.
+    pub fn new(spec: &Spec, out_dir: Option<PathBuf>) -> Result<FluidSlave, SlaveError> {
+        Ok(FluidSlave {
+            spec: spec.clone(),
+            out_dir,
+            placement: spec.fluid.standalone_position(),
+            solver: None,
+            triangles: Vec::new(),
+            positions: Vec::new(),
+            velocities: Vec::new(),
+            held: Held::default(),
+        })
+    }
+
+    /// The solver (after set-up).
+    pub fn solver(&self) -> Option<&FluidSolver> {
+        self.solver.as_ref()
+    }
+
+    /// Where plate-local (0, 0, 0) sits in the fluid's global frame.
+    pub fn placement(&self) -> [f64; 3] {
+        self.placement
+    }
+
+    fn write_snapshot(&self, step: u64, forces: &[[f64; 3]]) -> Result<(), SlaveError> {
+        let (Some(dir), Some(solver)) = (&self.out_dir, &self.solver) else {
+            return Ok(());
+        };
+        let err = |e: vtk::VtkWriteError| SlaveError::Numerical {
+            step,
+            message: format!("writing a field snapshot into {}: {e}", dir.display()),
+        };
+        let mut levels = vec![("fluid", solver.fine_fields())];
+        if let Some(c) = solver.coarse_fields() {
+            levels.push(("coarse", c));
+        }
+        for (name, snap) in &levels {
+            vtk::write_vti(
+                &dir.join(format!("{name}_{step:06}.vti")),
+                &ImageData {
+                    dims: snap.dims,
+                    origin: snap.origin,
+                    spacing: snap.spacing,
+                    arrays: vec![
+                        DataArray {
+                            name: "velocity",
+                            components: 3,
+                            data: ArrayData::F32(&snap.velocity),
+                        },
+                        DataArray {
+                            name: "density",
+                            components: 1,
+                            data: ArrayData::F32(&snap.density),
+                        },
+                        DataArray {
+                            name: "vorticity_magnitude",
+                            components: 1,
+                            data: ArrayData::F32(&snap.vorticity),
+                        },
+                    ],
+                },
+            )
+            .map_err(err)?;
+        }
+        let fl: Vec<f64> = forces.iter().flatten().copied().collect();
+        vtk::write_vtp(
+            &dir.join(format!("surface_{step:06}.vtp")),
+            &PolyData {
+                points: &self.positions,
+                triangles: &self.triangles,
+                arrays: vec![DataArray {
+                    name: "force",
+                    components: 3,
+                    data: ArrayData::F64(&fl),
+                }],
+            },
+        )
+        .map_err(err)
+    }
+}
+
+/// Σ ρu over the level's nodes (those `keep` accepts) in a fixed order, and the largest |u|.
+fn momentum_of<T: Real>(lvl: &Level<T>, keep: impl Fn([i64; 3]) -> bool) -> ([f64; 3], f64) {
+    let [nx, ny, nz] = lvl.dims();
+    let (mut p, mut umax) = ([0.0; 3], 0.0f64);
+    for z in 0..nz as i64 {
+        for y in 0..ny as i64 {
+            for x in 0..nx as i64 {
+                if !keep([x, y, z]) {
+                    continue;
+                }
+                let (rho, u) = lvl.node_moments([x, y, z]);
+                for (pc, uc) in p.iter_mut().zip(u) {
+                    *pc += rho * uc;
+                }
+                umax = umax.max((u[0] * u[0] + u[1] * u[1] + u[2] * u[2]).sqrt());
+            }
+        }
+    }
+    (p, umax)
+}
+
+/// Mean velocity over the level's z = 0 plane (the far field: with the plate near the box's
+/// mid-height, the periodic z boundary is the farthest plane from it).
+fn plane_velocity<T: Real>(lvl: &Level<T>) -> [f64; 3] {
+    let [nx, ny, _] = lvl.dims();
+    let mut s = [0.0; 3];
+    for y in 0..ny as i64 {
+        for x in 0..nx as i64 {
+            let (_, u) = lvl.node_moments([x, y, 0]);
+            for (sc, uc) in s.iter_mut().zip(u) {
+                *sc += uc;
+            }
+        }
+    }
+    s.map(|v| v / (nx * ny) as f64)
+}
+
+macro_rules! both {
+    ($self:expr, $s:ident => $e:expr) => {
+        match $self {
+            FluidSolver::F32($s) => $e,
+            FluidSolver::F64($s) => $e,
+        }
+    };
+}
+
+/// (momentum, max |u|, far-field velocity) of the whole fluid. With two levels the momentum
+/// is the fine level's active nodes plus 8 × the coarse nodes outside the fine box (a coarse
+/// node holds 8 fine volumes; velocities and densities are the same in both units).
+fn diagnostics(solver: &FluidSolver, field: bool) -> (Option<([f64; 3], f64)>, [f64; 3]) {
+    both!(solver, s => {
+        match s.refinement() {
+            None => {
+                let far = plane_velocity(s.level());
+                (field.then(|| momentum_of(s.level(), |_| true)), far)
+            }
+            Some(r) => {
+                let far = plane_velocity(r.coarse());
+                let m = field.then(|| {
+                    let (pf, uf) = momentum_of(s.level(), |f| !r.is_ghost(f));
+                    let (pc, uc) = momentum_of(r.coarse(), |c| !r.is_interior(c));
+                    ([0, 1, 2].map(|a| pf[a] + 8.0 * pc[a]), uf.max(uc))
+                });
+                (m, far)
+            }
+        }
+    })
+}
+
+impl Slave for FluidSlave {
+    fn role(&self) -> Role {
+        Role::Fluid
+    }
+
+    fn set_up(&mut self, mesh: Option<&SurfaceMesh>) -> Result<SetUpReply, SlaveError> {
+        let mesh = mesh.ok_or_else(|| {
+            SlaveError::BadSetUp("the fluid needs the solid's mesh at set-up".into())
+        })?;
+        mesh.check()?;
+        let n = mesh.node_count();
+        let solver = FluidSolver::from_spec(&self.spec, &mesh.triangles, n)
+            .map_err(|e| SlaveError::BadInput(e.to_string()))?;
+        self.triangles = mesh.triangles.clone();
+        self.positions = vec![[0.0; 3]; n];
+        self.velocities = vec![[0.0; 3]; n];
+        self.solver = Some(solver);
+        let (m, _) = diagnostics(self.solver.as_ref().expect("just built"), true);
+        if let Some((p, u)) = m {
+            self.held = Held {
+                momentum: p,
+                max_mach: u * 3f64.sqrt(),
+            };
+        }
+        Ok(SetUpReply {
+            mesh: None,
+            substeps: 0,
+        })
+    }
+
+    fn do_step(&mut self, input: StepInput<'_>, output: &mut StepOutput) -> Result<(), SlaveError> {
+        let n = self.positions.len();
+        let Some(solver) = self.solver.as_mut() else {
+            return Err(SlaveError::BadSetUp("do_step before set_up".into()));
+        };
+        if input.data.len() != 6 * n || output.data.len() != 3 * n {
+            return Err(SlaveError::Length {
+                what: if input.data.len() != 6 * n {
+                    "surface state"
+                } else {
+                    "nodal forces"
+                },
+                expected: if input.data.len() != 6 * n {
+                    6 * n
+                } else {
+                    3 * n
+                },
+                got: if input.data.len() != 6 * n {
+                    input.data.len()
+                } else {
+                    output.data.len()
+                },
+            });
+        }
+        for ((p, v), s) in self
+            .positions
+            .iter_mut()
+            .zip(self.velocities.iter_mut())
+            .zip(input.data.chunks_exact(6))
+        {
+            for a in 0..3 {
+                p[a] = s[a] + self.placement[a];
+                v[a] = s[3 + a];
+            }
+        }
+        // A diverging plate is stopped here with its node and step, before the link search
+        // sweeps the lattice over an exploding bounding box.
+        if let Some((k, v)) = self
+            .velocities
+            .iter()
+            .enumerate()
+            .find(|(_, v)| v.iter().any(|c| c.is_nan() || c.abs() > MAX_SURFACE_SPEED))
+        {
+            return Err(SlaveError::Numerical {
+                step: input.step,
+                message: format!(
+                    "surface node {k} moves at {v:?} (> {MAX_SURFACE_SPEED} per step, Mach \
+                     {:.2}): the plate is unstable",
+                    MAX_SURFACE_SPEED * 3f64.sqrt()
+                ),
+            });
+        }
+        let forces = solver
+            .step(&self.positions, &self.velocities)
+            .map_err(|e| SlaveError::Numerical {
+                step: input.step,
+                message: e.to_string(),
+            })?;
+        for (o, f) in output.data.chunks_exact_mut(3).zip(forces) {
+            o.copy_from_slice(f);
+        }
+        let done = input.step + 1;
+        let field = done.is_multiple_of(self.spec.run.output_interval) || input.step == 0;
+        let (m, far) = diagnostics(solver, field);
+        if let Some((p, u)) = m {
+            self.held = Held {
+                momentum: p,
+                max_mach: u * 3f64.sqrt(),
+            };
+        }
+        let updates = solver.updates_per_step();
+        output.substeps = 0;
+        output.diagnostics = [0.0; DIAGNOSTIC_SLOTS];
+        output.diagnostics[diag::FLUID_MOMENTUM_X..diag::FLUID_MOMENTUM_X + 3]
+            .copy_from_slice(&self.held.momentum);
+        output.diagnostics[diag::FLUID_FAR_FIELD_X..diag::FLUID_FAR_FIELD_X + 3]
+            .copy_from_slice(&far);
+        output.diagnostics[diag::FLUID_MAX_MACH] = self.held.max_mach;
+        output.diagnostics[diag::FLUID_NODE_UPDATES] = updates;
+        let every = self.spec.run.field_interval;
+        if every > 0 && done.is_multiple_of(every) {
+            let forces: Vec<[f64; 3]> = output
+                .data
+                .chunks_exact(3)
+                .map(|c| [c[0], c[1], c[2]])
+                .collect();
+            self.write_snapshot(done, &forces)?;
+        }
+        Ok(())
+    }
+
+    fn get_state(&mut self) -> Result<Vec<u8>, SlaveError> {
+        let solver = self
+            .solver
+            .as_ref()
+            .ok_or_else(|| SlaveError::State("get_state before set_up".into()))?;
+        bincode::serde::encode_to_vec(
+            (solver.state(), self.held.momentum, self.held.max_mach),
+            bincode::config::standard(),
+        )
+        .map_err(|e| SlaveError::State(e.to_string()))
+    }
+
+    fn set_state(&mut self, state: &[u8]) -> Result<(), SlaveError> {
+        let solver = self
+            .solver
+            .as_mut()
+            .ok_or_else(|| SlaveError::State("set_state before set_up".into()))?;
+        type Blob = (crate::solver::SolverState, [f64; 3], f64);
+        let ((s, momentum, max_mach), _): (Blob, usize) =
+            bincode::serde::decode_from_slice(state, bincode::config::standard())
+                .map_err(|e| SlaveError::State(e.to_string()))?;
+        solver
+            .restore(&s)
+            .map_err(|e| SlaveError::State(e.to_string()))?;
+        self.held = Held { momentum, max_mach };
+        Ok(())
+    }
+
+    fn terminate(&mut self) -> Result<(), SlaveError> {
+        self.solver = None;
+        Ok(())
+    }
+}
