@@ -81,16 +81,17 @@ struct ResumeArgs {
 
 /// The built-in case of `coordinator run` without a SPEC (README's main command): the seed's
 /// Ch. 3 free swimmer (AR 2.5, T = 1, φ = 1.1) at reduced resolution, every length halved
-/// (L = 25, A0 = 2.5, w = 10, Δs = 1.5) with τ = 1000 fluid steps, so U0 = L/τ, the Mach
+/// (L = 25, A0 = 2.5, w = 10) with τ = 1000 fluid steps, so U0 = L/τ, the Mach
 /// number ω A0 / c_s and Re = ρ ω A0 L / μ = 250 are the seed's; the coarse box is
 /// 160 × 64 × 80 (fine units 320 × 128 × 160) with a 100 × 40 × 60 fine box. Five periods:
-/// about 3 × 10⁹ node updates, minutes on 2 cores. The dashpot is 0.2 of critical: with the
-/// default 0.01 this coarse plate (L/Δs ≈ 17) diverges after about 450 coupled steps (a
-/// high-frequency in-plane mode of the explicit coupling; measured). `--set` keys given on
-/// the command line override these.
+/// about 3 × 10⁹ node updates, minutes on 2 cores. The plate lattice is Δs = 2.0 (L/Δs = 12.5)
+/// with the dashpot at 0.2 of critical: with Δs = 1.5 and the default dashpot 0.01 this
+/// coupled plate diverges after about 450 steps, with Δs = 1.5 and 0.2 after about 400 (a
+/// high-frequency mode of the explicit coupling; measured, docs/STUDIES.md). `--set` keys
+/// given on the command line override these.
 pub const DEFAULT_CASE: [&str; 12] = [
     "swimmer.length=25.0",
-    "swimmer.node_spacing=1.5",
+    "swimmer.node_spacing=2.0",
     "swimmer.dashpot=0.2",
     "actuation.period=1000.0",
     "actuation.amplitude=2.5",
@@ -99,7 +100,7 @@ pub const DEFAULT_CASE: [&str; 12] = [
     "fluid.fine_cells=[100, 40, 60]",
     "fluid.fine_offset=[40.0, 44.0, 50.0]",
     "fluid.standalone.position=[70.0, 64.0, 80.0]",
-    "fluid.free_stream=[0.008, 0.0, 0.0]",
+    "fluid.free_stream=[0.015, 0.0, 0.0]",
     "run.periods=5.0",
 ];
 

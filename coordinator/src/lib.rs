@@ -9,7 +9,6 @@
 pub mod app;
 pub mod checkpoint;
 pub mod cli;
-pub mod fluid_slave;
 pub mod master;
 pub mod progress;
 pub mod record;

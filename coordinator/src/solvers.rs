@@ -1,10 +1,10 @@
 //! Factories of the project's real solvers for in-process runs (`coordinator run
-//! --in-process`, embedding): the lattice Boltzmann fluid ([`crate::fluid_slave`]), the
+//! --in-process`, embedding): the lattice Boltzmann fluid ([`fluid::slave::FluidSlave`]), the
 //! lattice spring plate ([`solid::slave::PlateSlave`]) and the rigid plate with prescribed
 //! kinematics ([`solid::rigid::RigidSlave`]). The same types serve the child processes of
 //! `fluid slave` and `solid slave`, so both transports step identical code.
 
-use crate::fluid_slave::FluidSlave;
+use fluid::slave::FluidSlave;
 use serde::{Deserialize, Serialize};
 use shared::slave::SlaveFactory;
 use shared::Spec;

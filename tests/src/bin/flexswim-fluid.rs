@@ -1,8 +1,8 @@
 //! The fluid slave executable the system tests launch: serves the lattice Boltzmann fluid
-//! (`coordinator::fluid_slave::FluidSlave`, the same type `--in-process` runs) over iceoryx2,
+//! (`fluid::slave::FluidSlave`, the same type `fluid slave` and `--in-process` run) over iceoryx2,
 //! writing field snapshots into `FLEXSWIM_OUTPUT_DIR` when the coordinator names one.
 //! Arguments after the program name are ignored (tests pass `--tag RUN_ID` to find it).
-use coordinator::fluid_slave::FluidSlave;
+use fluid::slave::FluidSlave;
 use shared::protocol::server::serve_from_env;
 use shared::protocol::ENV_OUTPUT_DIR;
 use shared::slave::Role;
