@@ -262,6 +262,7 @@ where
                 serde_json::to_string_pretty(&serde_json::json!({
                     "output": dir.display().to_string(),
                     "steady": summary["steady"],
+                    "last_period": summary["per_period"].as_array().and_then(|p| p.last()),
                     "timing": summary["timing"],
                 }))
                 .unwrap_or_default()

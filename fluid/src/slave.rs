@@ -284,6 +284,28 @@ impl Slave for FluidSlave {
                 ),
             });
         }
+        // With two levels only the fine level sees the surface: a plate that swims or drifts
+        // out of the fine box's active region (inside its two ghost layers) would vanish from
+        // the flow, so the run stops and says where.
+        if self.spec.fluid.levels == 2 {
+            let (o, n) = (self.spec.fluid.fine_origin(), self.spec.fluid.fine_cells);
+            if let Some((k, p)) =
+                self.positions.iter().enumerate().find(|(_, p)| {
+                    (0..3).any(|a| p[a] < o[a] + 2.0 || p[a] > o[a] + n[a] as f64 - 3.0)
+                })
+            {
+                return Err(SlaveError::Numerical {
+                    step: input.step,
+                    message: format!(
+                        "surface node {k} at {p:?} left the fine box's active region \
+                         ({:?} to {:?}): move the plate (fluid.standalone.position) or \
+                         match fluid.free_stream to the swimming speed",
+                        [0, 1, 2].map(|a| o[a] + 2.0),
+                        [0, 1, 2].map(|a| o[a] + n[a] as f64 - 3.0)
+                    ),
+                });
+            }
+        }
         let forces = solver
             .step(&self.positions, &self.velocities)
             .map_err(|e| SlaveError::Numerical {
