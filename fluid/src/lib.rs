@@ -1,5 +1,5 @@
-//! The lattice Boltzmann fluid solver of flexswim (docs/method-fluid.md; spec keys in
-//! docs/SPEC-fluid.md).
+//! The lattice Boltzmann fluid solver of flexswim (docs/method.md; spec keys in
+//! docs/SPEC.md).
 //!
 //! D3Q19 regularized two-relaxation collision (seed eqs. 6–9) with in-place AA streaming,
 //! float32 or float64 storage from one code path, periodic boxes, body forces, a two-level grid

@@ -27,7 +27,7 @@
 //! reference), [`slave`] (the [`shared::slave::Slave`] lifecycle for the coordinator),
 //! [`loads`] (the CSV load series of `solid run`), [`rigid`] (a rigid plate with prescribed
 //! translation and pitch: the second structural model, `solid slave --model rigid`). The
-//! equations are those of docs/method-solid.md, numbered as in the dissertation.
+//! equations are those of docs/method.md, numbered as in the dissertation.
 
 pub mod actuation;
 pub mod cli;

@@ -1,7 +1,7 @@
 //! The moving thin-surface boundary: linear interpolated bounce-back with the moving-wall term
 //! (Bouzidi, Firdaouss & Lallemand 2001) on every crossing link, the momentum exchanged there
 //! with the Galilean correction of Wen et al. (2014), spread to the triangle's three nodes by the
-//! crossing point's barycentric weights (seed §2.1.4; docs/method-fluid.md), and the refill of
+//! crossing point's barycentric weights (seed §2.1.4; docs/method.md), and the refill of
 //! nodes the surface sweeps over between two steps.
 
 mod refill;

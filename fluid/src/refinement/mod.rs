@@ -5,7 +5,7 @@
 //!
 //! The coupling is written so that mass is conserved exactly (the issue asks for 1e-10 over 10⁴
 //! fine steps), in the volumetric form of Rohde et al. (2006) with the rescaling of Dupuis &
-//! Chopard (2003); docs/method-fluid.md gives the derivation. Regions:
+//! Chopard (2003); docs/method.md gives the derivation. Regions:
 //! - *interface* coarse cells I_c: the outermost layer of coarse cells inside the fine box;
 //! - *ghost* fine cells F_I: the fine cells inside I_c (the outer two fine layers);
 //! - *active* fine cells: the rest of the fine box; *interior* coarse cells: the coarse cells
@@ -276,7 +276,7 @@ impl<T: Real> Refinement<T> {
                 *v = ghost_value(ghosts[n], two_step[n], exploded, slopes);
             });
             // Mass the ghosts carry in (X) and out of the fine box (Out):
-            // imbalance = Σ_out f*_c + (X − Out)/8 − δρ_c (docs/method-fluid.md). Serial, in a
+            // imbalance = Σ_out f*_c + (X − Out)/8 − δρ_c (docs/method.md). Serial, in a
             // fixed order, so results do not depend on the thread count.
             for ((_, k, _), v) in self.ghosts.iter().zip(&self.saved) {
                 let k = *k as usize;

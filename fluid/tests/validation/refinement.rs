@@ -68,7 +68,7 @@ fn shear_wave(steps: usize, nu: f64, nz: usize) -> (f64, f64, f64) {
 #[test]
 fn shear_wave_crosses_the_interface_without_a_jump() {
     // Wavelength 128 fine units (64 coarse cells). At wavelength 64 the jump is 1.6 % (ν = 0.01)
-    // and 0.8 % (ν = 0.05): the interface error is first order in k Δc (docs/method-fluid.md).
+    // and 0.8 % (ν = 0.05): the interface error is first order in k Δc (docs/method.md).
     for (nu, nz, steps) in [(0.01, 64, 2000), (0.05, 64, 2000)] {
         let (jump, ce, fe) = shear_wave(steps, nu, nz);
         println!(

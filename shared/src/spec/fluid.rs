@@ -1,5 +1,5 @@
 //! `[fluid]`: the lattice Boltzmann grids, the fluid, and the standalone fluid-only mode
-//! (docs/SPEC-fluid.md documents every key; docs/method-fluid.md the method, seed §2.1).
+//! (docs/SPEC.md documents every key; docs/method.md the method, seed §2.1).
 //!
 //! Geometry is cell-centred in fine lattice units measured from the coarse box's lower corner:
 //! coarse node i sits at 2i + 1 (Δc = 2), fine node j at `fine_offset + j + ½` (Δf = 1). With
