@@ -134,8 +134,13 @@ fn assert_nothing_left(run_id: &str) {
         "processes of run {run_id} are still alive: {:?}",
         pgrep(&pattern)
     );
+    // Another test's coordinator may be removing this run's dead-node resources at this very
+    // moment (every session cleans dead nodes of any run at start), and a half-removed service
+    // reads as existing; so poll, as for the processes.
     assert!(
-        !IpcSession::run_services_exist(run_id),
+        wait_until(Duration::from_secs(3), || !IpcSession::run_services_exist(
+            run_id
+        )),
         "iceoryx2 services of run {run_id} are left behind"
     );
 }
