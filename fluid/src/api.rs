@@ -32,6 +32,35 @@ pub struct FieldSnapshot {
     pub vorticity: Vec<f32>,
 }
 
+impl FieldSnapshot {
+    /// The snapshot as VTK image data (velocity, density, vorticity magnitude), borrowing it.
+    pub fn to_image(&self) -> crate::output::vtk::ImageData<'_> {
+        use crate::output::vtk::{ArrayData, DataArray, ImageData};
+        ImageData {
+            dims: self.dims,
+            origin: self.origin,
+            spacing: self.spacing,
+            arrays: vec![
+                DataArray {
+                    name: "velocity",
+                    components: 3,
+                    data: ArrayData::F32(&self.velocity),
+                },
+                DataArray {
+                    name: "density",
+                    components: 1,
+                    data: ArrayData::F32(&self.density),
+                },
+                DataArray {
+                    name: "vorticity_magnitude",
+                    components: 1,
+                    data: ArrayData::F32(&self.vorticity),
+                },
+            ],
+        }
+    }
+}
+
 macro_rules! both {
     ($self:expr, $s:ident => $e:expr) => {
         match $self {

@@ -11,9 +11,7 @@
 
 use crate::api::FluidSolver;
 use crate::error::FluidError;
-use crate::output::vtk::{
-    self, ArrayData, DataArray, ImageData, PolyData, PvdCollection, VtkWriteError,
-};
+use crate::output::vtk::{self, ArrayData, DataArray, PolyData, PvdCollection, VtkWriteError};
 use crate::standalone::PrescribedBody;
 use serde::Serialize;
 use shared::spec::Spec;
@@ -208,59 +206,11 @@ fn write_snapshot(
 ) -> Result<(), RunError> {
     let snap = solver.fine_fields();
     let vti = format!("fluid_{step:06}.vti");
-    vtk::write_vti(
-        &dir.join(&vti),
-        &ImageData {
-            dims: snap.dims,
-            origin: snap.origin,
-            spacing: snap.spacing,
-            arrays: vec![
-                DataArray {
-                    name: "velocity",
-                    components: 3,
-                    data: ArrayData::F32(&snap.velocity),
-                },
-                DataArray {
-                    name: "density",
-                    components: 1,
-                    data: ArrayData::F32(&snap.density),
-                },
-                DataArray {
-                    name: "vorticity_magnitude",
-                    components: 1,
-                    data: ArrayData::F32(&snap.vorticity),
-                },
-            ],
-        },
-    )?;
+    vtk::write_vti(&dir.join(&vti), &snap.to_image())?;
     fluid_pvd.push(step as f64, 1, vti);
     if let Some(c) = solver.coarse_fields() {
         let name = format!("coarse_{step:06}.vti");
-        vtk::write_vti(
-            &dir.join(&name),
-            &ImageData {
-                dims: c.dims,
-                origin: c.origin,
-                spacing: c.spacing,
-                arrays: vec![
-                    DataArray {
-                        name: "velocity",
-                        components: 3,
-                        data: ArrayData::F32(&c.velocity),
-                    },
-                    DataArray {
-                        name: "density",
-                        components: 1,
-                        data: ArrayData::F32(&c.density),
-                    },
-                    DataArray {
-                        name: "vorticity_magnitude",
-                        components: 1,
-                        data: ArrayData::F32(&c.vorticity),
-                    },
-                ],
-            },
-        )?;
+        vtk::write_vti(&dir.join(&name), &c.to_image())?;
         fluid_pvd.push(step as f64, 0, name);
     }
     let fl: Vec<f64> = forces.iter().flatten().copied().collect();

@@ -20,7 +20,7 @@
 
 use crate::api::FluidSolver;
 use crate::level::Level;
-use crate::output::vtk::{self, ArrayData, DataArray, ImageData, PolyData};
+use crate::output::vtk::{self, ArrayData, DataArray, PolyData};
 use crate::real::Real;
 use shared::protocol::{diag, DIAGNOSTIC_SLOTS};
 use shared::slave::{Role, SetUpReply, Slave, SlaveError, StepInput, StepOutput, SurfaceMesh};
@@ -89,32 +89,8 @@ impl FluidSlave {
             levels.push(("coarse", c));
         }
         for (name, snap) in &levels {
-            vtk::write_vti(
-                &dir.join(format!("{name}_{step:06}.vti")),
-                &ImageData {
-                    dims: snap.dims,
-                    origin: snap.origin,
-                    spacing: snap.spacing,
-                    arrays: vec![
-                        DataArray {
-                            name: "velocity",
-                            components: 3,
-                            data: ArrayData::F32(&snap.velocity),
-                        },
-                        DataArray {
-                            name: "density",
-                            components: 1,
-                            data: ArrayData::F32(&snap.density),
-                        },
-                        DataArray {
-                            name: "vorticity_magnitude",
-                            components: 1,
-                            data: ArrayData::F32(&snap.vorticity),
-                        },
-                    ],
-                },
-            )
-            .map_err(err)?;
+            vtk::write_vti(&dir.join(format!("{name}_{step:06}.vti")), &snap.to_image())
+                .map_err(err)?;
         }
         let fl: Vec<f64> = forces.iter().flatten().copied().collect();
         vtk::write_vtp(
