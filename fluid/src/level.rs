@@ -135,11 +135,60 @@ impl<T: Real> Level<T> {
         self.pop.set(i, T::from_f64(v));
     }
 
+    /// Flat indices of all 19 f_i(x, t), as [`Level::incoming_index`] gives them one by one.
+    /// The coordinates are wrapped once; only a node on the box's faces needs the per-direction
+    /// wrap (the interface code calls this for thousands of nodes every step).
+    #[inline]
+    pub fn incoming_indices(&self, x: [i64; 3]) -> [usize; Q] {
+        let w = self.pop.wrap(x);
+        let dims = self.pop.dims();
+        let cell = self.pop.cell(w[0] + 1, w[1] + 1, w[2] + 1);
+        let even = self.steps.is_multiple_of(2);
+        let inner = (0..3).all(|a| w[a] >= 1 && w[a] + 1 < dims[a]);
+        let mut out = [0usize; Q];
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = if even {
+                self.pop.index(i, cell)
+            } else if inner {
+                let from = cell as isize - self.pop.offset(C[i]);
+                self.pop.index(opposite(i), from as usize)
+            } else {
+                self.incoming_index(i, x)
+            };
+        }
+        out
+    }
+
+    /// Flat indices of all 19 post-collision f_i*(x) of the last step, as
+    /// [`Level::post_index`] gives them one by one.
+    #[inline]
+    pub fn post_indices(&self, x: [i64; 3]) -> [usize; Q] {
+        let w = self.pop.wrap(x);
+        let dims = self.pop.dims();
+        let cell = self.pop.cell(w[0] + 1, w[1] + 1, w[2] + 1);
+        let even = self.steps.is_multiple_of(2);
+        let inner = (0..3).all(|a| w[a] >= 1 && w[a] + 1 < dims[a]);
+        let mut out = [0usize; Q];
+        for (i, o) in out.iter_mut().enumerate() {
+            *o = if !even {
+                // incoming_index(i, x + c_i) at odd parity reads back at x itself.
+                self.pop.index(opposite(i), cell)
+            } else if inner {
+                let to = cell as isize + self.pop.offset(C[i]);
+                self.pop.index(i, to as usize)
+            } else {
+                self.post_index(i, x)
+            };
+        }
+        out
+    }
+
     /// Pre-collision deviations g_i(x, t) of one node.
     pub fn node_populations(&self, x: [i64; 3]) -> [f64; Q] {
+        let idx = self.incoming_indices(x);
         let mut g = [0.0; Q];
-        for (i, v) in g.iter_mut().enumerate() {
-            *v = self.value(self.incoming_index(i, x));
+        for (v, &k) in g.iter_mut().zip(&idx) {
+            *v = self.value(k);
         }
         g
     }

@@ -93,7 +93,7 @@ impl<T: Real> Populations<T> {
     pub fn wrap(&self, n: [i64; 3]) -> [usize; 3] {
         let mut out = [0usize; 3];
         for a in 0..3 {
-            out[a] = n[a].rem_euclid(self.dims[a] as i64) as usize;
+            out[a] = wrap_coord(n[a], self.dims[a] as i64) as usize;
         }
         out
     }
@@ -128,6 +128,26 @@ impl<T: Real> Populations<T> {
     }
 }
 
+/// `v` wrapped into `0..d`. Callers are at most a box length outside, so two compares replace
+/// the division of `rem_euclid`, which had made index arithmetic the hottest code of a refined
+/// run.
+#[inline(always)]
+pub fn wrap_coord(v: i64, d: i64) -> i64 {
+    if v < 0 {
+        if v >= -d {
+            v + d
+        } else {
+            v.rem_euclid(d)
+        }
+    } else if v < d {
+        v
+    } else if v < 2 * d {
+        v - d
+    } else {
+        v.rem_euclid(d)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -139,5 +159,14 @@ mod tests {
         let p = Populations::<f64>::new([64, 64, 64]);
         assert_eq!((p.stride() * 8) % 4096, 192);
         assert!(p.stride() >= 66 * 66 * 66);
+    }
+
+    #[test]
+    fn wrap_coord_is_rem_euclid() {
+        for d in [1i64, 2, 7] {
+            for v in -3 * d..3 * d {
+                assert_eq!(wrap_coord(v, d), v.rem_euclid(d), "v {v}, d {d}");
+            }
+        }
     }
 }

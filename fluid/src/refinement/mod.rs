@@ -300,8 +300,7 @@ impl<T: Real> Refinement<T> {
         // 3. (first half) the ghosts' post-collision populations are the exploded ones;
         // 4. (second half) they are their own pre-collision ones.
         for ((f, _, _), v) in self.ghosts.iter().zip(&self.saved) {
-            for (i, v) in v.iter().enumerate() {
-                let idx = fine.post_index(i, *f);
+            for (&idx, v) in fine.post_indices(*f).iter().zip(v) {
                 fine.set_value(idx, *v);
             }
         }
@@ -354,8 +353,7 @@ impl<T: Real> Refinement<T> {
                 *out = collide(&g, regularize);
             });
         for (cell, out) in self.interface.iter().zip(&self.coalesced) {
-            for (i, v) in out.iter().enumerate() {
-                let idx = self.coarse.incoming_index(i, cell.coarse);
+            for (&idx, v) in self.coarse.incoming_indices(cell.coarse).iter().zip(out) {
                 self.coarse.set_value(idx, *v);
             }
         }
@@ -383,8 +381,7 @@ impl<T: Real> Refinement<T> {
                 *out = collide(&sums, relax);
             });
         for (c, out) in self.interior.iter().zip(&self.restricted) {
-            for (i, v) in out.iter().enumerate() {
-                let idx = self.coarse.incoming_index(i, *c);
+            for (&idx, v) in self.coarse.incoming_indices(*c).iter().zip(out) {
                 self.coarse.set_value(idx, *v);
             }
         }

@@ -141,11 +141,7 @@ pub fn find_crossings(
 /// Node coordinates wrapped into a box of `dims`.
 #[inline]
 pub fn wrap(dims: [usize; 3], n: [i64; 3]) -> [i64; 3] {
-    [
-        n[0].rem_euclid(dims[0] as i64),
-        n[1].rem_euclid(dims[1] as i64),
-        n[2].rem_euclid(dims[2] as i64),
-    ]
+    [0, 1, 2].map(|a| crate::field::wrap_coord(n[a], dims[a] as i64))
 }
 
 /// Linear index (x fastest) of a wrapped node.
