@@ -201,9 +201,6 @@ fn real_resume_after_sigkill_equals_uninterrupted() {
 /// force: the fluid's momentum after step 1000 minus after step 1 equals minus the impulse
 /// Σ F of the nodal forces of steps 2..1000, to 1e-8 of Σ |F| per component.
 #[test]
-#[ignore = "fails: the fluid's nodal forces carry Wen et al.'s Galilean correction \
-            −u_w (f_i* − f_ī), which is not momentum the fluid loses; measured relative \
-            gap 2.1e-3 (x) in this case; see the integration report"]
 fn coupled_momentum_balance_float64() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("balance");
@@ -219,6 +216,7 @@ fn coupled_momentum_balance_float64() {
         let impulse: f64 = f[1..].iter().sum();
         let scale: f64 = f[1..].iter().map(|v| v.abs()).sum();
         let rel = (gained + impulse).abs() / scale;
+        eprintln!("momentum balance {axis}: gained {gained:e}, impulse {impulse:e}, gap {rel:e}");
         assert!(
             rel < 1e-8,
             "{axis}: fluid gained {gained}, impulse {impulse}, relative gap {rel:e}"
