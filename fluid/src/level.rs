@@ -78,6 +78,28 @@ impl<T: Real> Level<T> {
         }
     }
 
+    /// Changes the frame of reference by `dv` (lattice units): every node's velocity becomes
+    /// u − dv at unchanged density, its non-equilibrium part kept, so the flow is the same flow
+    /// seen from a frame moving at +dv (the Galilean invariance of the continuum equations).
+    /// Used to keep a free swimmer near the middle of the fine box.
+    pub fn shift_velocity(&mut self, dv: [f64; 3]) {
+        let [nx, ny, nz] = self.dims();
+        for z in 0..nz as i64 {
+            for y in 0..ny as i64 {
+                for x in 0..nx as i64 {
+                    let idx = self.incoming_indices([x, y, z]);
+                    let g = self.node_populations([x, y, z]);
+                    let (d, u) = crate::collision::moments(&g, self.force);
+                    let old = equilibrium(d, u);
+                    let new = equilibrium(d, [u[0] - dv[0], u[1] - dv[1], u[2] - dv[2]]);
+                    for i in 0..Q {
+                        self.set_value(idx[i], g[i] + new[i] - old[i]);
+                    }
+                }
+            }
+        }
+    }
+
     /// One stream-collide step on every node (eqs. 11–12), halo handled around odd steps.
     pub fn stream_collide(&mut self) {
         let odd = self.steps % 2 == 1;

@@ -313,6 +313,14 @@ impl<T: Real> SurfaceSolver<T> {
         Ok(&self.forces)
     }
 
+    /// Changes the frame of reference by `dv` (fine lattice units per step): the fluid's
+    /// velocity becomes u − dv everywhere, on both levels. The caller moves the surface into the
+    /// same frame (its velocities less dv from the next step on). With two levels only between
+    /// coarse steps (after an even number of fine steps), where both levels are at one time.
+    pub fn shift_frame(&mut self, dv: [f64; 3]) -> Result<(), FluidError> {
+        crate::refinement::shift_frame(&mut self.level, self.refinement.as_mut(), dv)
+    }
+
     /// A checkpoint of the solver's evolving state.
     pub fn state(&self) -> SolverState {
         SolverState {

@@ -35,6 +35,7 @@
 //! first fine step of a pair and 4–6 around the second.
 
 use crate::collision::{collide, equilibrium, moments, tau, Relaxation};
+use crate::error::FluidError;
 use crate::lattice::{C, Q};
 use crate::level::Level;
 use crate::real::Real;
@@ -441,6 +442,37 @@ fn ghost_value(
     v
 }
 
+/// Changes the frame of reference of a one- or two-level grid by `dv` (fine lattice units per
+/// step): every node's velocity becomes u − dv ([`Level::shift_velocity`]). With two levels
+/// only between coarse steps (after an even number of fine steps), where both levels are at the
+/// same time and no interface data is in flight.
+pub fn shift_frame<T: Real>(
+    fine: &mut Level<T>,
+    refinement: Option<&mut Refinement<T>>,
+    dv: [f64; 3],
+) -> Result<(), FluidError> {
+    if dv.iter().any(|v| !v.is_finite()) {
+        return Err(FluidError::input(
+            "frame shift",
+            format!("must be finite, got {dv:?}"),
+        ));
+    }
+    if let Some(r) = refinement {
+        if !fine.steps().is_multiple_of(2) {
+            return Err(FluidError::input(
+                "frame shift",
+                format!(
+                    "with two grid levels only after an even number of fine steps (step {})",
+                    fine.steps()
+                ),
+            ));
+        }
+        r.coarse.shift_velocity(dv);
+    }
+    fine.shift_velocity(dv);
+    Ok(())
+}
+
 /// A two-level grid without a surface: the fine level and its coarse partner, stepped together
 /// (one call = one fine step).
 #[derive(Debug, Clone)]
@@ -491,6 +523,11 @@ impl<T: Real> TwoLevel<T> {
         self.refinement.before_fine(&self.fine);
         self.fine.stream_collide();
         self.refinement.after_fine(&mut self.fine);
+    }
+
+    /// Changes the frame of reference by `dv` (see [`shift_frame`]).
+    pub fn shift_frame(&mut self, dv: [f64; 3]) -> Result<(), FluidError> {
+        shift_frame(&mut self.fine, Some(&mut self.refinement), dv)
     }
 
     /// Total mass (see [`Refinement::total_mass`]).
