@@ -2,13 +2,19 @@
 //! it and folded back after streaming writes into it. Today the only implementation is the
 //! periodic box on one block ([`Periodic`]); an MPI or multi-block version implements the same
 //! trait by exchanging faces instead of wrapping them, and the kernels do not change.
+//!
+//! The exchange covers the y and z faces. The x faces are wrapped by the AA kernel itself, row
+//! by row while the row is in cache (a block spans its level's whole periodic x extent; a split
+//! over ranks cuts y and z): scattered one-value-per-row copies through a separate pass cost
+//! about a sixth of a 128³ step.
 
 use crate::field::Populations;
 use crate::lattice::{C, Q};
 use crate::real::Real;
 use rayon::prelude::*;
 
-/// Fills and folds a block's halo.
+/// Fills and folds a block's y and z halo faces (edges and corners included where they lie on
+/// them, x halo excepted).
 pub trait HaloExchange<T: Real> {
     /// Copies into every halo node the populations of the node it stands for, so a kernel that
     /// reads neighbours (the odd AA step) finds them there.
@@ -20,11 +26,14 @@ pub trait HaloExchange<T: Real> {
 
 /// Fully periodic single block: halo node ≡ interior node at the wrapped position. The copy
 /// lists are built once per block shape; fill and fold run one direction array per task.
+///
+/// One list per direction serves both: an odd step writes slot q of x + c_q and reads slot q
+/// of x − c_ī = x + c_q as well (f_ī at x comes from slot q of x − c_ī), so the halo entries of
+/// array q that are read are exactly those that are written. Filling only them, not all 19
+/// arrays of every halo node, cuts the fill's scattered traffic about fourfold.
 #[derive(Debug, Clone, Default)]
 pub struct Periodic {
-    /// (halo cell, interior cell it stands for).
-    pairs: Vec<(usize, usize)>,
-    /// Per direction q: (halo cell, interior cell) pairs that an odd step writes direction q to.
+    /// Per direction q: (halo cell h, interior cell it stands for) with h − c_q interior.
     moves: Vec<Vec<(usize, usize)>>,
 }
 
@@ -63,12 +72,15 @@ impl Periodic {
     pub fn new<T: Real>(pop: &Populations<T>) -> Self {
         let [nx, ny, nz] = pop.dims();
         let inside = |v: i64, n: usize| v >= 1 && v <= n as i64;
-        let mut pairs = Vec::new();
         let mut moves = vec![Vec::new(); Q];
+        let px = pop.padded()[0];
         for_each_halo_node(pop.padded(), |x, y, z| {
+            if x == 0 || x == px - 1 {
+                // The kernel wraps x itself (crate::kernel::aa).
+                return;
+            }
             let h = pop.cell(x, y, z);
             let s = pop.cell(wrap1(x, nx), wrap1(y, ny), wrap1(z, nz));
-            pairs.push((h, s));
             for (q, c) in C.iter().enumerate().skip(1) {
                 // Only direction q streamed into this halo node from the interior node h − c_q.
                 let from = [
@@ -81,19 +93,19 @@ impl Periodic {
                 }
             }
         });
-        Periodic { pairs, moves }
+        Periodic { moves }
     }
 }
 
 impl<T: Real> HaloExchange<T> for Periodic {
     fn fill(&self, pop: &mut Populations<T>) {
         let stride = pop.stride();
-        let pairs = &self.pairs;
         pop.raw_mut()
             .par_chunks_mut(stride)
             .take(Q)
-            .for_each(|arr| {
-                for &(h, s) in pairs {
+            .zip(self.moves.par_iter())
+            .for_each(|(arr, moves)| {
+                for &(h, s) in moves {
                     arr[h] = arr[s];
                 }
             });

@@ -1,21 +1,22 @@
 //! The fast stream-collide kernel: in-place AA-pattern streaming (Bailey et al. 2009) with the
-//! collision of eqs. 6–7 vectorised across 16 nodes of a row, rayon over z planes.
+//! collision of eqs. 6–7 vectorised across the nodes of a row (one AVX-512 or AVX2 register
+//! per quantity, [`super::lanes`]), rayon over z planes.
 //!
 //! One array set, no second copy: an even step reads f_i at x from slot i and writes f_i* back
 //! at x into slot ī; an odd step reads f_i at x from slot ī of x − c_i and writes f_i* into slot
 //! i of x + c_i. Each population is read once and written once per update, the traffic floor
-//! (NOTES.md). Odd steps touch neighbours, so the halo is filled before and folded after them
-//! (crate::halo). Every memory location an odd-step node reads is one only that node writes,
-//! so z planes run in parallel without races.
+//! (NOTES.md). Odd steps touch neighbours, so the halo is filled before and folded after them:
+//! the y and z faces by the block's halo exchange (crate::halo), the x faces here, row by row
+//! (a block always spans its level's periodic x extent; a split over ranks cuts y and z).
+//! Every memory location an odd-step node reads is one only that node writes, so z planes run
+//! in parallel without races.
 
+use super::lanes::collide_lanes;
 use crate::collision::{collide, Relaxation};
 use crate::field::Populations;
 use crate::lattice::{opposite, C, Q};
 use crate::real::Real;
 use rayon::prelude::*;
-
-/// Nodes per vector chunk: two AVX-512 vectors of f32, four of f64.
-const LANES: usize = 16;
 
 #[derive(Clone, Copy)]
 struct SyncPtr<T>(*mut T);
@@ -46,16 +47,70 @@ pub fn stream_collide<T: Real>(pop: &mut Populations<T>, relax: &Relaxation<T>, 
     let base = SyncPtr(pop.raw_mut().as_mut_ptr());
     let relax = *relax;
     let simd = Simd::detect();
+    // Padded coordinate of the interior node a halo coordinate stands for.
+    let wrap = |v: isize, n: usize| match v {
+        0 => n as isize,
+        v if v == n as isize + 1 => 1,
+        v => v,
+    };
     (1..=nz).into_par_iter().for_each(move |z| {
         let base = base;
         for y in 1..=ny {
             let c0 = 1 + row_len * y + plane_len * z;
+            // The x wrap of odd steps, done here while the row's lines are in cache (the halo
+            // exchange covers only the y and z faces): before the row, copy into the x halo the
+            // values its end nodes will read there; after it, move what its end nodes wrote into
+            // the x halo to the wrapped nodes. Neither the copied-from nor the moved-to location
+            // is read or written by any interior node of an odd step (their only reader and
+            // writer would sit in the x halo), so this cannot race either.
+            let mut fix_in = [(0isize, 0isize); X_CROSSING.len()];
+            let mut fix_out = [(0isize, 0isize); X_CROSSING.len()];
+            if odd {
+                for (k, &q) in X_CROSSING.iter().enumerate() {
+                    let [cx, cy, cz] = C[q];
+                    let at = |x: usize, dy: i32, dz: i32| {
+                        let yy = wrap(y as isize + dy as isize, ny);
+                        let zz = wrap(z as isize + dz as isize, nz);
+                        x as isize + row_len as isize * yy + plane_len as isize * zz
+                    };
+                    // Node `reader` reads slot ō at reader − c_q, in the x halo; node `writer`
+                    // writes slot q at writer + c_q, in the x halo.
+                    let (reader, writer) = if cx > 0 { (1, nx) } else { (nx, 1) };
+                    let (from_x, to_x) = if cx > 0 { (nx, 1) } else { (1, nx) };
+                    let o = opposite(q) as isize;
+                    fix_in[k] = (
+                        o * stride + at(from_x, -cy, -cz),
+                        src[q] + (c0 + reader - 1) as isize,
+                    );
+                    fix_out[k] = (
+                        dst[q] + (c0 + writer - 1) as isize,
+                        q as isize * stride + at(to_x, cy, cz),
+                    );
+                }
+            }
             // SAFETY: c0 .. c0+nx plus every src/dst offset stays inside the padded arrays
-            // (offsets reach at most one node into the halo), and rows never race (module doc).
-            unsafe { simd.row(base.0, c0, nx, &src, &dst, &relax) };
+            // (offsets reach at most one node into the halo), the fix-up locations are nodes of
+            // the padded box, and rows never race (module doc and above).
+            unsafe {
+                if odd {
+                    for &(from, to) in &fix_in {
+                        *base.0.offset(to) = *base.0.offset(from);
+                    }
+                }
+                simd.row(base.0, c0, nx, &src, &dst, &relax);
+                if odd {
+                    for &(from, to) in &fix_out {
+                        *base.0.offset(to) = *base.0.offset(from);
+                    }
+                }
+            }
         }
     });
 }
+
+/// Directions with c_x ≠ 0: those whose odd-step reads and writes at the row ends cross the
+/// x faces.
+const X_CROSSING: [usize; 10] = [1, 2, 7, 8, 9, 10, 11, 12, 13, 14];
 
 /// Which instruction set the row loop was compiled for, chosen once per call.
 #[derive(Clone, Copy)]
@@ -82,7 +137,7 @@ impl Simd {
     }
 
     /// # Safety
-    /// As [`row_generic`].
+    /// As [`row_lanes`].
     #[inline]
     unsafe fn row<T: Real>(
         self,
@@ -106,6 +161,11 @@ impl Simd {
     }
 }
 
+/// Nodes per vector chunk for a `bytes`-wide register of `T`.
+const fn lanes_for<T: Real>(bytes: usize) -> usize {
+    bytes / T::BYTES
+}
+
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
 unsafe fn row_avx512<T: Real>(
@@ -116,8 +176,15 @@ unsafe fn row_avx512<T: Real>(
     dst: &[isize; Q],
     p: &Relaxation<T>,
 ) {
-    // SAFETY: forwarded contract.
-    unsafe { row_generic(base, c0, n, src, dst, p) }
+    // SAFETY: forwarded contract. One 64-byte register per quantity: 19 inputs fit the 32
+    // registers, so nothing spills.
+    unsafe {
+        if lanes_for::<T>(64) == 16 {
+            row_lanes::<T, 16>(base, c0, n, src, dst, p)
+        } else {
+            row_lanes::<T, 8>(base, c0, n, src, dst, p)
+        }
+    }
 }
 
 #[cfg(target_arch = "x86_64")]
@@ -131,31 +198,16 @@ unsafe fn row_avx2<T: Real>(
     p: &Relaxation<T>,
 ) {
     // SAFETY: forwarded contract.
-    unsafe { row_generic(base, c0, n, src, dst, p) }
-}
-
-/// Collides one chunk of `LANES` nodes held as `f[q][lane]`.
-#[inline(always)]
-fn collide_chunk<T: Real>(f: &[[T; LANES]; Q], out: &mut [[T; LANES]; Q], p: &Relaxation<T>) {
-    for l in 0..LANES {
-        let mut g = [T::default(); Q];
-        for q in 0..Q {
-            g[q] = f[q][l];
-        }
-        let o = collide(&g, p);
-        for q in 0..Q {
-            out[q][l] = o[q];
+    unsafe {
+        if lanes_for::<T>(32) == 8 {
+            row_lanes::<T, 8>(base, c0, n, src, dst, p)
+        } else {
+            row_lanes::<T, 4>(base, c0, n, src, dst, p)
         }
     }
 }
 
-/// Loads, collides and stores the `n` nodes of one row starting at padded cell `c0`.
-///
-/// # Safety
-/// `base` must point to the population arrays; for every `q` and `0 <= x < n`,
-/// `base + src[q] + c0 + x` and `base + dst[q] + c0 + x` must be in bounds, and no other thread
-/// may touch those locations during the call.
-#[inline(always)]
+/// Without a known vector unit: short chunks the compiler may still vectorise.
 unsafe fn row_generic<T: Real>(
     base: *mut T,
     c0: usize,
@@ -164,41 +216,43 @@ unsafe fn row_generic<T: Real>(
     dst: &[isize; Q],
     p: &Relaxation<T>,
 ) {
-    let mut f = [[T::default(); LANES]; Q];
-    let mut out = [[T::default(); LANES]; Q];
+    // SAFETY: forwarded contract.
+    unsafe { row_lanes::<T, 4>(base, c0, n, src, dst, p) }
+}
+
+/// Collides and streams the `n` nodes of one row starting at padded cell `c0`: chunks of `N`
+/// nodes through [`collide_lanes`], the last `n mod N` one by one through the scalar
+/// [`collide`] (the same arithmetic).
+///
+/// # Safety
+/// `base` must point to the population arrays; for every `q` and `0 <= x < n`,
+/// `base + src[q] + c0 + x` and `base + dst[q] + c0 + x` must be in bounds, and no other thread
+/// may touch those locations during the call.
+#[inline(always)]
+unsafe fn row_lanes<T: Real, const N: usize>(
+    base: *mut T,
+    c0: usize,
+    n: usize,
+    src: &[isize; Q],
+    dst: &[isize; Q],
+    p: &Relaxation<T>,
+) {
     let mut x = 0;
+    while x + N <= n {
+        // SAFETY: nodes x .. x+N of the row, in bounds by the contract.
+        unsafe { collide_lanes::<T, N>(base, (c0 + x) as isize, src, dst, p) };
+        x += N;
+    }
     while x < n {
-        let m = (n - x).min(LANES);
         let at = (c0 + x) as isize;
-        // SAFETY: in bounds by the function's contract.
+        // SAFETY: node x of the row, in bounds by the contract; its loads precede its stores.
         unsafe {
-            if m == LANES {
-                for (fq, &sq) in f.iter_mut().zip(src) {
-                    let s = base.offset(sq + at);
-                    for (l, v) in fq.iter_mut().enumerate() {
-                        *v = *s.add(l);
-                    }
-                }
-            } else {
-                for (fq, &sq) in f.iter_mut().zip(src) {
-                    let s = base.offset(sq + at);
-                    for (l, v) in fq.iter_mut().enumerate() {
-                        *v = if l < m { *s.add(l) } else { T::default() };
-                    }
-                }
+            let g: [T; Q] = std::array::from_fn(|q| *base.offset(src[q] + at));
+            let o = collide(&g, p);
+            for (v, &d) in o.iter().zip(dst) {
+                *base.offset(d + at) = *v;
             }
         }
-        collide_chunk(&f, &mut out, p);
-        // SAFETY: as above; all loads of this chunk are done before its stores, which matters
-        // in even steps where node x reads and writes the same slots.
-        unsafe {
-            for (oq, &dq) in out.iter().zip(dst) {
-                let d = base.offset(dq + at);
-                for (l, v) in oq.iter().take(m).enumerate() {
-                    *d.add(l) = *v;
-                }
-            }
-        }
-        x += LANES;
+        x += 1;
     }
 }

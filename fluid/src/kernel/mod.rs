@@ -2,4 +2,5 @@
 //! ([`mod@reference`]) that the tests hold it to.
 
 pub mod aa;
+mod lanes;
 pub mod reference;
