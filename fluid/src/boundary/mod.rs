@@ -7,17 +7,19 @@
 
 mod refill;
 
-pub use refill::refill_swept_nodes;
+pub use refill::{refill_swept_nodes, Swept};
 
 use crate::lattice::{opposite, C, W};
 use crate::level::Level;
 use crate::real::Real;
 use crate::surface::{is_crossing, linear, wrap, Crossing};
+use rayon::prelude::*;
 
-/// Reusable buffer of (flat index, new value) pairs, so a step allocates nothing once warm.
+/// Reusable buffer of per-link results, so a step allocates nothing once warm.
 #[derive(Debug, Default, Clone)]
 pub struct BounceScratch {
-    writes: Vec<(usize, f64)>,
+    /// Per crossing: (flat index of the bounced population, its new value, f_i* + f_ī).
+    links: Vec<(usize, f64, f64)>,
 }
 
 /// Applies bounce-back on every link of `crossings` after a stream-collide step and adds the
@@ -33,6 +35,10 @@ pub struct BounceScratch {
 /// (docs/method.md, "Momentum exchange"). Wen et al.'s (2014) correction −u_w (f_i* − f_ī) is
 /// left out: it is not momentum the fluid loses, so with it the coupled momentum balance does not
 /// close (gap 2.1e-3), and it did not improve the Galilean check (0.040 % with, 0.032 % without).
+///
+/// The links are evaluated in parallel (they only read the streamed state); the forces are then
+/// summed and the new values written in crossing order on one thread, so the result is the
+/// same bit for bit whatever the thread count.
 pub fn bounce_back<T: Real>(
     level: &mut Level<T>,
     crossings: &[Crossing],
@@ -41,46 +47,18 @@ pub fn bounce_back<T: Real>(
     forces: &mut [[f64; 3]],
     scratch: &mut BounceScratch,
 ) {
-    let dims = level.dims();
-    scratch.writes.clear();
-    for cr in crossings {
-        let i = cr.dir as usize;
-        let o = opposite(i);
-        let c = C[i];
+    let lvl = &*level;
+    scratch.links.resize(crossings.len(), (0, 0.0, 0.0));
+    scratch
+        .links
+        .par_iter_mut()
+        .zip(crossings.par_iter())
+        .with_min_len(LINKS_PER_TASK)
+        .for_each(|(out, cr)| *out = bounce_link(lvl, crossings, triangles, velocities, cr));
+    for (cr, &(_, _, sum)) in crossings.iter().zip(&scratch.links) {
+        let c = C[cr.dir as usize];
         let cf = [f64::from(c[0]), f64::from(c[1]), f64::from(c[2])];
         let tri = triangles[cr.triangle as usize];
-        let mut uw = [0.0; 3];
-        for k in 0..3 {
-            let v = velocities[tri[k] as usize];
-            for a in 0..3 {
-                uw[a] += cr.bary[k] * v[a];
-            }
-        }
-        let cu = cf[0] * uw[0] + cf[1] * uw[1] + cf[2] * uw[2];
-        let x = cr.node;
-        let gi = level.value(level.post_index(i, x));
-        let q = cr.q;
-        let new = if q < 0.5 {
-            let back = wrap(
-                dims,
-                [
-                    x[0] - i64::from(c[0]),
-                    x[1] - i64::from(c[1]),
-                    x[2] - i64::from(c[2]),
-                ],
-            );
-            if is_crossing(crossings, linear(dims, back), cr.dir) {
-                gi - 6.0 * W[i] * cu
-            } else {
-                let gb = level.value(level.post_index(i, back));
-                2.0 * q * gi + (1.0 - 2.0 * q) * gb - 6.0 * W[i] * cu
-            }
-        } else {
-            let go = level.value(level.post_index(o, x));
-            gi / (2.0 * q) + (2.0 * q - 1.0) / (2.0 * q) * go - 3.0 * W[i] * cu / q
-        };
-        scratch.writes.push((level.incoming_index(o, x), new));
-        let sum = gi + new + 2.0 * W[i];
         for k in 0..3 {
             let f = &mut forces[tri[k] as usize];
             for a in 0..3 {
@@ -88,8 +66,59 @@ pub fn bounce_back<T: Real>(
             }
         }
     }
-    // All reads above see the streamed state; write only now.
-    for &(idx, v) in &scratch.writes {
+    // All reads above saw the streamed state; write only now.
+    for &(idx, v, _) in &scratch.links {
         level.set_value(idx, v);
     }
+}
+
+/// Links per parallel task of [`bounce_back`].
+const LINKS_PER_TASK: usize = 256;
+
+/// One link of [`bounce_back`]: (flat index of f_ī(x), its new value, f_i* + f_ī).
+#[inline]
+fn bounce_link<T: Real>(
+    level: &Level<T>,
+    crossings: &[Crossing],
+    triangles: &[[u32; 3]],
+    velocities: &[[f64; 3]],
+    cr: &Crossing,
+) -> (usize, f64, f64) {
+    let dims = level.dims();
+    let i = cr.dir as usize;
+    let o = opposite(i);
+    let c = C[i];
+    let cf = [f64::from(c[0]), f64::from(c[1]), f64::from(c[2])];
+    let tri = triangles[cr.triangle as usize];
+    let mut uw = [0.0; 3];
+    for k in 0..3 {
+        let v = velocities[tri[k] as usize];
+        for a in 0..3 {
+            uw[a] += cr.bary[k] * v[a];
+        }
+    }
+    let cu = cf[0] * uw[0] + cf[1] * uw[1] + cf[2] * uw[2];
+    let x = cr.node;
+    let gi = level.value(level.post_index(i, x));
+    let q = cr.q;
+    let new = if q < 0.5 {
+        let back = wrap(
+            dims,
+            [
+                x[0] - i64::from(c[0]),
+                x[1] - i64::from(c[1]),
+                x[2] - i64::from(c[2]),
+            ],
+        );
+        if is_crossing(crossings, linear(dims, back), cr.dir) {
+            gi - 6.0 * W[i] * cu
+        } else {
+            let gb = level.value(level.post_index(i, back));
+            2.0 * q * gi + (1.0 - 2.0 * q) * gb - 6.0 * W[i] * cu
+        }
+    } else {
+        let go = level.value(level.post_index(o, x));
+        gi / (2.0 * q) + (2.0 * q - 1.0) / (2.0 * q) * go - 3.0 * W[i] * cu / q
+    };
+    (level.incoming_index(o, x), new, gi + new + 2.0 * W[i])
 }

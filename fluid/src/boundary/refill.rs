@@ -13,7 +13,15 @@ use crate::collision::equilibrium;
 use crate::lattice::{C, Q};
 use crate::level::Level;
 use crate::real::Real;
-use crate::surface::{clamp_bary, is_crossing, linear, wrap, Crossing};
+use crate::surface::{clamp_bary, gather_by_triangle, is_crossing, linear, wrap, Crossing};
+use std::cell::RefCell;
+
+/// A node a triangle swept over: (linear index, node, triangle, barycentric weights).
+pub type Swept = (usize, [i64; 3], u32, [f64; 3]);
+
+thread_local! {
+    static SWEPT_PARTS: RefCell<Vec<Vec<Swept>>> = const { RefCell::new(Vec::new()) };
+}
 
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
@@ -48,7 +56,9 @@ fn plane_and_bary(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> (f64, f
 
 /// Finds nodes swept between `old` and `new` positions, refills them, adds the momentum change
 /// to `forces`, and returns how many nodes were refilled. `crossings` must already be those of
-/// the new positions.
+/// the new positions. The sweep test runs over the triangles in parallel; the refill itself
+/// (a few hundred nodes a step, each adding to the surface forces) stays in node order on one
+/// thread, so the result does not depend on the thread count.
 #[allow(clippy::too_many_arguments)]
 pub fn refill_swept_nodes<T: Real>(
     level: &mut Level<T>,
@@ -58,15 +68,15 @@ pub fn refill_swept_nodes<T: Real>(
     velocities: &[[f64; 3]],
     crossings: &[Crossing],
     forces: &mut [[f64; 3]],
-    swept: &mut Vec<(usize, [i64; 3], u32, [f64; 3])>,
+    swept: &mut Vec<Swept>,
 ) -> usize {
     let dims = level.dims();
-    swept.clear();
-    for (t, tri) in triangles.iter().enumerate() {
+    gather_by_triangle(triangles.len(), &SWEPT_PARTS, swept, |t, part| {
+        let tri = triangles[t];
         let [a0, b0, c0] = tri.map(|k| old[k as usize]);
         let [a1, b1, c1] = tri.map(|k| new[k as usize]);
         if a0 == a1 && b0 == b1 && c0 == c1 {
-            continue;
+            return;
         }
         let mut lo = [0i64; 3];
         let mut hi = [0i64; 3];
@@ -89,12 +99,14 @@ pub fn refill_swept_nodes<T: Real>(
                         continue;
                     }
                     let node = wrap(dims, [x, y, z]);
-                    swept.push((linear(dims, node), node, t as u32, clamp_bary(u1, v1)));
+                    part.push((linear(dims, node), node, t as u32, clamp_bary(u1, v1)));
                 }
             }
         }
-    }
-    swept.sort_by_key(|s| s.0);
+    });
+    // A node swept by several triangles is refilled once, by the lowest-numbered one (node and
+    // triangle make a total order, so an unstable, allocation-free sort is deterministic).
+    swept.sort_unstable_by_key(|s| (s.0, s.2));
     swept.dedup_by_key(|s| s.0);
     for k in 0..swept.len() {
         let (key, node, t, bary) = swept[k];

@@ -11,8 +11,8 @@
 //! Every memory location an odd-step node reads is one only that node writes, so z planes run
 //! in parallel without races.
 
-use super::lanes::collide_lanes;
-use crate::collision::{collide, Relaxation};
+use super::lanes::{collide_lanes, collide_lanes_partial};
+use crate::collision::Relaxation;
 use crate::field::Populations;
 use crate::lattice::{opposite, C, Q};
 use crate::real::Real;
@@ -221,8 +221,7 @@ unsafe fn row_generic<T: Real>(
 }
 
 /// Collides and streams the `n` nodes of one row starting at padded cell `c0`: chunks of `N`
-/// nodes through [`collide_lanes`], the last `n mod N` one by one through the scalar
-/// [`collide`] (the same arithmetic).
+/// nodes through [`collide_lanes`], the last `n mod N` as one zero-padded chunk.
 ///
 /// # Safety
 /// `base` must point to the population arrays; for every `q` and `0 <= x < n`,
@@ -243,16 +242,8 @@ unsafe fn row_lanes<T: Real, const N: usize>(
         unsafe { collide_lanes::<T, N>(base, (c0 + x) as isize, src, dst, p) };
         x += N;
     }
-    while x < n {
-        let at = (c0 + x) as isize;
-        // SAFETY: node x of the row, in bounds by the contract; its loads precede its stores.
-        unsafe {
-            let g: [T; Q] = std::array::from_fn(|q| *base.offset(src[q] + at));
-            let o = collide(&g, p);
-            for (v, &d) in o.iter().zip(dst) {
-                *base.offset(d + at) = *v;
-            }
-        }
-        x += 1;
+    if x < n {
+        // SAFETY: nodes x .. n of the row, in bounds by the contract.
+        unsafe { collide_lanes_partial::<T, N>(base, (c0 + x) as isize, n - x, src, dst, p) };
     }
 }

@@ -10,6 +10,9 @@
 //! surface may span the box.
 
 use crate::lattice::{C, Q};
+use rayon::prelude::*;
+use std::cell::RefCell;
+use std::thread::LocalKey;
 
 /// One link that crosses the surface.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -86,56 +89,132 @@ pub fn clamp_bary(u: f64, v: f64) -> [f64; 3] {
     [b[0] / s, b[1] / s, b[2] / s]
 }
 
+/// Triangles per parallel task of the link search and the sweep test: enough work per task to
+/// hide rayon's overhead, enough tasks to balance two or more threads.
+pub(crate) const TRIANGLES_PER_TASK: usize = 8;
+
+thread_local! {
+    static CROSSING_PARTS: RefCell<Vec<Vec<Crossing>>> = const { RefCell::new(Vec::new()) };
+}
+
+/// Runs `per_triangle(t, part)` for every triangle index `t < count` in parallel, tasks of
+/// [`TRIANGLES_PER_TASK`] consecutive triangles each appending to their own part, and
+/// concatenates the parts into `out` (cleared first) in triangle order: the same sequence a
+/// serial loop gives, whatever the thread count.
+///
+/// The parts live in the calling thread's `parts` so a warm step allocates nothing; a nested call
+/// on the same thread (a rayon worker stealing another search) uses fresh parts instead.
+pub(crate) fn gather_by_triangle<E: Send + Copy>(
+    count: usize,
+    parts: &'static LocalKey<RefCell<Vec<Vec<E>>>>,
+    out: &mut Vec<E>,
+    per_triangle: impl Fn(usize, &mut Vec<E>) + Sync,
+) {
+    let tasks = count.div_ceil(TRIANGLES_PER_TASK);
+    let mut run = |parts: &mut Vec<Vec<E>>| {
+        if parts.len() < tasks {
+            parts.resize_with(tasks, Vec::new);
+        }
+        parts[..tasks]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(k, part)| {
+                part.clear();
+                let t0 = k * TRIANGLES_PER_TASK;
+                for t in t0..(t0 + TRIANGLES_PER_TASK).min(count) {
+                    per_triangle(t, part);
+                }
+            });
+        out.clear();
+        for part in &parts[..tasks] {
+            out.extend_from_slice(part);
+        }
+    };
+    parts.with(|cell| match cell.try_borrow_mut() {
+        Ok(mut own) => run(&mut own),
+        Err(_) => run(&mut Vec::new()),
+    });
+}
+
 /// Finds every crossing of `triangles` (vertices `positions`, lattice coordinates of a box of
 /// `dims` nodes) into `out` (cleared first; its capacity is reused), sorted by (node, dir).
+///
+/// Triangles are searched in parallel; the result is independent of the thread count because
+/// the candidates are put in a total order (node, dir, q, triangle) before the dedup keeps the
+/// first of each link.
 pub fn find_crossings(
     dims: [usize; 3],
     triangles: &[[u32; 3]],
     positions: &[[f64; 3]],
     out: &mut Vec<Crossing>,
 ) {
-    out.clear();
-    for (t, tri) in triangles.iter().enumerate() {
-        let [a, b, c] = tri.map(|k| positions[k as usize]);
-        let mut lo = [0i64; 3];
-        let mut hi = [0i64; 3];
-        for k in 0..3 {
-            let mn = a[k].min(b[k]).min(c[k]);
-            let mx = a[k].max(b[k]).max(c[k]);
-            lo[k] = mn.floor() as i64 - 1;
-            hi[k] = mx.ceil() as i64 + 1;
-        }
-        for z in lo[2]..=hi[2] {
-            for y in lo[1]..=hi[1] {
-                for x in lo[0]..=hi[0] {
-                    let o = [x as f64, y as f64, z as f64];
-                    for (i, ci) in C.iter().enumerate().take(Q).skip(1) {
-                        let d = [f64::from(ci[0]), f64::from(ci[1]), f64::from(ci[2])];
-                        if let Some((q, u, v)) = segment_triangle(o, d, a, b, c) {
-                            if (0.0..1.0).contains(&q) {
-                                let node = wrap(dims, [x, y, z]);
-                                out.push(Crossing {
-                                    node,
-                                    key: linear(dims, node),
-                                    dir: i as u8,
-                                    q,
-                                    triangle: t as u32,
-                                    bary: clamp_bary(u, v),
-                                });
-                            }
-                        }
-                    }
-                }
-            }
-        }
-    }
-    out.sort_by(|a, b| {
+    gather_by_triangle(triangles.len(), &CROSSING_PARTS, out, |t, part| {
+        triangle_crossings(dims, t, triangles[t].map(|k| positions[k as usize]), part)
+    });
+    out.par_sort_unstable_by(|a, b| {
         (a.key, a.dir)
             .cmp(&(b.key, b.dir))
             .then(a.q.total_cmp(&b.q))
             .then(a.triangle.cmp(&b.triangle))
     });
     out.dedup_by(|later, first| later.key == first.key && later.dir == first.dir);
+}
+
+/// Appends to `out` every link of the lattice that crosses triangle `t` with vertices `[a, b, c]`.
+///
+/// Möller–Trumbore decides each link; a plane test first skips the links that cannot reach the
+/// triangle's plane, with a margin (1e-9 of the normal's length, ≫ the rounding of either test)
+/// so that nothing Möller–Trumbore would accept is skipped: a node farther from the plane than
+/// any link reaches, or a link with both ends on the same side.
+fn triangle_crossings(
+    dims: [usize; 3],
+    t: usize,
+    [a, b, c]: [[f64; 3]; 3],
+    out: &mut Vec<Crossing>,
+) {
+    let mut lo = [0i64; 3];
+    let mut hi = [0i64; 3];
+    for k in 0..3 {
+        let mn = a[k].min(b[k]).min(c[k]);
+        let mx = a[k].max(b[k]).max(c[k]);
+        lo[k] = mn.floor() as i64 - 1;
+        hi[k] = mx.ceil() as i64 + 1;
+    }
+    let n = cross(sub(b, a), sub(c, a));
+    let margin = 1e-9 * dot(n, n).sqrt();
+    let dirs: [[f64; 3]; Q] = C.map(|ci| ci.map(f64::from));
+    let reach_dir: [f64; Q] = dirs.map(|d| dot(n, d));
+    let reach = reach_dir.iter().fold(0.0f64, |m, r| m.max(r.abs())) + margin;
+    for z in lo[2]..=hi[2] {
+        for y in lo[1]..=hi[1] {
+            for x in lo[0]..=hi[0] {
+                let o = [x as f64, y as f64, z as f64];
+                let d0 = dot(n, sub(o, a));
+                if d0.abs() > reach {
+                    continue;
+                }
+                for (i, d) in dirs.iter().enumerate().skip(1) {
+                    let d1 = d0 + reach_dir[i];
+                    if (d0 > margin && d1 > margin) || (d0 < -margin && d1 < -margin) {
+                        continue;
+                    }
+                    if let Some((q, u, v)) = segment_triangle(o, *d, a, b, c) {
+                        if (0.0..1.0).contains(&q) {
+                            let node = wrap(dims, [x, y, z]);
+                            out.push(Crossing {
+                                node,
+                                key: linear(dims, node),
+                                dir: i as u8,
+                                q,
+                                triangle: t as u32,
+                                bary: clamp_bary(u, v),
+                            });
+                        }
+                    }
+                }
+            }
+        }
+    }
 }
 
 /// Node coordinates wrapped into a box of `dims`.
