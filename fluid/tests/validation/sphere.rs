@@ -2,11 +2,19 @@
 //! simulations of Johnson & Patel (1999) and Mittal et al. (2008) (tests/data/, with
 //! provenance). The sphere sits inside the fine box of a two-level grid in a periodic coarse box.
 //!
-//! CI runs a small case (D = 8, box 16 D long and 12 D wide, Re = 20, within 5 % of the
-//! correlation; measured −0.5 %); the full-size cases (D = 12, box 32 D long, 16 D wide) are
-//! `#[ignore]`d:
-//! `cargo test -p fluid --release --test validation sphere_full -- --ignored --nocapture`
-//! (about 10 minutes per Reynolds number on 2 cores).
+//! CI runs Re = 20 at D = 8 (box 16 D long, 12 D wide; measured −0.5 % against the correlation)
+//! and Re = 100 at D = 16 (box 20 D long, 12 D wide, fine box 5 D × 4 D × 4 D; measured +2.5 %
+//! against Clift–Grace–Weber, +1.1 % against Johnson & Patel, +3.3 % against Mittal et al.),
+//! each within the 5 %.
+//!
+//! Resolution is what matters at Re = 100: the boundary layer is about D/√Re thick, 1.2 cells at
+//! D = 12, where C_D comes out +4.9 % / +3.4 % / +5.7 % high; D = 16 lowers it by 2.3 %, as
+//! second-order convergence towards the references predicts. Blockage: at D = 12 a 12 D wide box
+//! and a 16 D wide box (32 D long) give C_D = 1.1409 and 1.1401, 0.07 % apart (measured;
+//! docs/method.md), so 12 D keeps it well under the 2 %.
+//!
+//! The D = 12 cases are `#[ignore]`d (a few minutes each on 2 cores):
+//! `cargo test -p fluid --release --test validation sphere_full -- --ignored --nocapture`.
 
 use fluid::solver::SurfaceSolver;
 use fluid::surface::mesh;
@@ -40,10 +48,12 @@ fn reference(file: &str, re: f64) -> Option<f64> {
 /// Drag coefficient of a sphere of diameter `d` at `re` with free stream `u`, coarse box of
 /// `coarse` cells, fine box of `fine` nodes around the sphere. In a periodic box the wake comes
 /// back to the sphere after one box length L_x / U and lowers its drag (by 30 % within three
-/// passes at Re = 100 in a 12 D box), so the run stops at 0.95 L_x / U and the mean is taken
-/// over the last 35 % of it, before the wake returns.
-fn sphere_cd(d: f64, re: f64, u: f64, coarse: [usize; 3], fine: [usize; 3]) -> f64 {
-    let steps = (0.95 * 2.0 * coarse[0] as f64 / u) as usize;
+/// passes at Re = 100 in a 12 D box; by 0.6 % already at 0.95 L_x / U in a 20 D box), so the run
+/// stops at `until` L_x / U and the mean is taken over its last 40 %, before the wake returns.
+/// The window spans about three periods of the sound waves the impulsive start sends round the
+/// box (±0.5 % in C_D at Re = 100).
+fn sphere_cd(d: f64, re: f64, u: f64, coarse: [usize; 3], fine: [usize; 3], until: f64) -> f64 {
+    let steps = (until * 2.0 * coarse[0] as f64 / u) as usize;
     let nu = u * d / re;
     let offset = [0, 1, 2].map(|a| ((coarse[a] * 2 - fine[a]) / 4) * 2);
     // Sphere a third of the way into the fine box in x, centred in y and z, off-lattice.
@@ -71,7 +81,7 @@ fn sphere_cd(d: f64, re: f64, u: f64, coarse: [usize; 3], fine: [usize; 3]) -> f
     sum / count as f64 / (0.5 * u * u * PI * d * d / 4.0)
 }
 
-fn report(re: f64, cd: f64) -> (f64, f64) {
+fn report(re: f64, cd: f64) {
     let cgw = clift_grace_weber(re);
     let jp = reference("johnson_patel_1999_sphere_cd.csv", re);
     let mi = reference("mittal_et_al_2008_sphere_cd.csv", re);
@@ -81,35 +91,56 @@ fn report(re: f64, cd: f64) -> (f64, f64) {
         jp.map(|v| format!("{v:.4} ({:+.2} %)", 100.0 * (cd / v - 1.0))),
         mi.map(|v| format!("{v:.4} ({:+.2} %)", 100.0 * (cd / v - 1.0))),
     );
-    (cgw, jp.or(mi).unwrap_or(cgw))
 }
 
 #[test]
 fn sphere_small_re20_drag() {
-    let cd = sphere_cd(8.0, 20.0, 0.04, [64, 48, 48], [32, 32, 32]);
-    let (cgw, _) = report(20.0, cd);
-    assert!((cd / cgw - 1.0).abs() < 0.05, "C_D = {cd}, CGW {cgw}");
+    let cd = sphere_cd(8.0, 20.0, 0.04, [64, 48, 48], [32, 32, 32], 0.95);
+    assert_within_5_percent(20.0, cd);
 }
 
-fn full_size(re: f64, u: f64) {
-    let cd = sphere_cd(12.0, re, u, [192, 96, 96], [64, 48, 48]);
-    let (cgw, data) = report(re, cd);
-    assert!(
-        (cd / cgw - 1.0).abs() < 0.05 && (cd / data - 1.0).abs() < 0.05,
-        "Re {re}: C_D = {cd}"
-    );
+fn assert_within_5_percent(re: f64, cd: f64) {
+    let cgw = clift_grace_weber(re);
+    report(re, cd);
+    let mut refs = vec![("Clift–Grace–Weber", cgw)];
+    for (who, file) in [
+        ("Johnson & Patel", "johnson_patel_1999_sphere_cd.csv"),
+        ("Mittal et al.", "mittal_et_al_2008_sphere_cd.csv"),
+    ] {
+        if let Some(v) = reference(file, re) {
+            refs.push((who, v));
+        }
+    }
+    for (who, v) in refs {
+        assert!(
+            (cd / v - 1.0).abs() < 0.05,
+            "Re {re}: C_D = {cd}, {who} {v} ({:+.2} %)",
+            100.0 * (cd / v - 1.0)
+        );
+    }
 }
 
-/// D = 12, τ_f = 0.554 (the published simulations start at Re = 25; Clift–Grace–Weber only).
+/// Re = 100 at D = 16, τ_f = 0.529, U = 0.06 (Mach 0.10), about 2 minutes on 2 cores.
+#[test]
+fn sphere_re100_drag() {
+    let cd = sphere_cd(16.0, 100.0, 0.06, [160, 96, 96], [80, 64, 64], 0.9);
+    assert_within_5_percent(100.0, cd);
+}
+
+/// D = 12, box 32 D long and 16 D wide, τ_f = 0.554 (the published simulations start at Re =
+/// 25; Clift–Grace–Weber only).
 #[test]
 #[ignore = "full size, minutes: see the module doc"]
 fn sphere_full_re20() {
-    full_size(20.0, 0.03);
+    let cd = sphere_cd(12.0, 20.0, 0.03, [192, 96, 96], [64, 48, 48], 0.95);
+    assert_within_5_percent(20.0, cd);
 }
 
-/// D = 12, τ_f = 0.518.
+/// D = 12 in a box 32 D long and 16 D wide, τ_f = 0.518: under-resolved at this Reynolds
+/// number (+5.7 % against Mittal et al., measured), kept to show the convergence; it fails.
 #[test]
-#[ignore = "full size, minutes: see the module doc"]
-fn sphere_full_re100() {
-    full_size(100.0, 0.05);
+#[ignore = "D = 12 is under-resolved at Re = 100: see the module doc"]
+fn sphere_full_re100_d12() {
+    let cd = sphere_cd(12.0, 100.0, 0.05, [192, 96, 96], [64, 48, 48], 0.95);
+    assert_within_5_percent(100.0, cd);
 }
