@@ -11,7 +11,7 @@
 //! Every memory location an odd-step node reads is one only that node writes, so z planes run
 //! in parallel without races.
 
-use super::lanes::{collide_lanes, collide_lanes_partial};
+use super::lanes::collide_lanes;
 use crate::collision::Relaxation;
 use crate::field::Populations;
 use crate::lattice::{opposite, C, Q};
@@ -221,7 +221,7 @@ unsafe fn row_generic<T: Real>(
 }
 
 /// Collides and streams the `n` nodes of one row starting at padded cell `c0`: chunks of `N`
-/// nodes through [`collide_lanes`], the last `n mod N` as one zero-padded chunk.
+/// nodes through [`collide_lanes`], then the tail in narrower chunks. `N` is at most 16.
 ///
 /// # Safety
 /// `base` must point to the population arrays; for every `q` and `0 <= x < n`,
@@ -242,8 +242,20 @@ unsafe fn row_lanes<T: Real, const N: usize>(
         unsafe { collide_lanes::<T, N>(base, (c0 + x) as isize, src, dst, p) };
         x += N;
     }
-    if x < n {
-        // SAFETY: nodes x .. n of the row, in bounds by the contract.
-        unsafe { collide_lanes_partial::<T, N>(base, (c0 + x) as isize, n - x, src, dst, p) };
+    // The tail, n mod N < N nodes, in chunks of 8, 4, 2 and 1 (as many as fit): every chunk a
+    // whole number of narrower registers, no staging buffer.
+    macro_rules! tail {
+        ($w:literal) => {
+            if N > $w && n - x >= $w {
+                // SAFETY: nodes x .. x+w of the row, in bounds by the contract.
+                unsafe { collide_lanes::<T, $w>(base, (c0 + x) as isize, src, dst, p) };
+                x += $w;
+            }
+        };
     }
+    tail!(8);
+    tail!(4);
+    tail!(2);
+    tail!(1);
+    debug_assert_eq!(x, n);
 }

@@ -94,40 +94,6 @@ pub unsafe fn collide_lanes<T: Real, const N: usize>(
     }
 }
 
-/// [`collide_lanes`] for the first `m < N` nodes only (a row's tail): the missing lanes are
-/// zeros (fluid at rest), computed and dropped, so the tail runs at vector speed too.
-///
-/// # Safety
-/// As [`collide_lanes`] for `m` values from each address.
-#[inline(always)]
-pub unsafe fn collide_lanes_partial<T: Real, const N: usize>(
-    base: *mut T,
-    at: isize,
-    m: usize,
-    src: &[isize; Q],
-    dst: &[isize; Q],
-    p: &Relaxation<T>,
-) {
-    let m = m.min(N);
-    let g: [Lanes<T, N>; Q] = std::array::from_fn(|q| {
-        let mut v = [T::default(); N];
-        // SAFETY: the first m values are in bounds by the contract.
-        let s = unsafe { base.offset(src[q] + at) };
-        for (l, x) in v.iter_mut().take(m).enumerate() {
-            *x = unsafe { *s.add(l) };
-        }
-        Lanes(v)
-    });
-    let out = collide(&g, p);
-    for (o, &d) in out.iter().zip(dst) {
-        // SAFETY: the first m values are in bounds and unshared by the contract.
-        let t = unsafe { base.offset(d + at) };
-        for (l, x) in o.0.iter().take(m).enumerate() {
-            unsafe { *t.add(l) = *x };
-        }
-    }
-}
-
 /// [`crate::collision::collide`] on `N` nodes; see there for the equations (6–7, Guo force).
 /// Keep the two in step: same operations, same order.
 #[inline(always)]

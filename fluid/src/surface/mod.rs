@@ -370,6 +370,68 @@ mod tests {
         }
     }
 
+    /// Every link of every triangle tested by Möller–Trumbore alone, serially, stable-sorted:
+    /// the plane pre-test and the parallel gather must not change the result.
+    fn brute_force(dims: [usize; 3], tris: &[[u32; 3]], pos: &[[f64; 3]]) -> Vec<Crossing> {
+        let mut out = Vec::new();
+        for (t, tri) in tris.iter().enumerate() {
+            let [a, b, c] = tri.map(|k| pos[k as usize]);
+            let lo = [0, 1, 2].map(|k| a[k].min(b[k]).min(c[k]).floor() as i64 - 1);
+            let hi = [0, 1, 2].map(|k| a[k].max(b[k]).max(c[k]).ceil() as i64 + 1);
+            for z in lo[2]..=hi[2] {
+                for y in lo[1]..=hi[1] {
+                    for x in lo[0]..=hi[0] {
+                        let o = [x as f64, y as f64, z as f64];
+                        for (i, ci) in C.iter().enumerate().skip(1) {
+                            let d = ci.map(f64::from);
+                            if let Some((q, u, v)) = segment_triangle(o, d, a, b, c) {
+                                if (0.0..1.0).contains(&q) {
+                                    let node = wrap(dims, [x, y, z]);
+                                    out.push(Crossing {
+                                        node,
+                                        key: linear(dims, node),
+                                        dir: i as u8,
+                                        q,
+                                        triangle: t as u32,
+                                        bary: clamp_bary(u, v),
+                                    });
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        out.sort_by(|a, b| {
+            (a.key, a.dir)
+                .cmp(&(b.key, b.dir))
+                .then(a.q.total_cmp(&b.q))
+                .then(a.triangle.cmp(&b.triangle))
+        });
+        out.dedup_by(|later, first| later.key == first.key && later.dir == first.dir);
+        out
+    }
+
+    #[test]
+    fn pruned_parallel_search_equals_brute_force() {
+        // A tilted plate through lattice nodes (q = 0 links, edges on nodes) and a sphere.
+        let (pv, pt) = mesh::rectangle([3.0, 2.0, 4.0], [9.0, 0.0, 3.0], [0.0, 7.0, 0.0], 5, 4);
+        let (sv, st) = mesh::sphere([8.2, 8.1, 7.9], 3.7, 2);
+        for (v, t) in [(pv, pt), (sv, st)] {
+            let want = brute_force([16; 3], &t, &v);
+            for threads in [1, 3] {
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let mut got = Vec::new();
+                pool.install(|| find_crossings([16; 3], &t, &v, &mut got));
+                assert!(!got.is_empty());
+                assert_eq!(got, want, "{threads} threads");
+            }
+        }
+    }
+
     #[test]
     fn closed_sphere_is_watertight() {
         // Every link from the centre outwards crosses exactly once.

@@ -39,7 +39,7 @@ fn advance(s: &mut SurfaceSolver<f32>, rest: &[[f64; 3]], from: usize, to: usize
 }
 
 #[test]
-fn one_thread_equals_two_threads_bit_for_bit() {
+fn one_thread_equals_two_and_three_threads_bit_for_bit() {
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
@@ -52,9 +52,12 @@ fn one_thread_equals_two_threads_bit_for_bit() {
         })
     };
     let (f1, s1) = run(1);
-    let (f2, s2) = run(2);
-    assert_eq!(f1, f2);
-    assert!(s1 == s2, "states differ");
+    // Two threads is CI's count; three splits every parallel loop unevenly.
+    for threads in [2, 3] {
+        let (f, s) = run(threads);
+        assert_eq!(f1, f, "{threads} threads");
+        assert!(s1 == s, "states differ with {threads} threads");
+    }
 }
 
 #[test]
