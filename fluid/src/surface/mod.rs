@@ -23,7 +23,8 @@ pub struct Crossing {
     pub key: usize,
     /// Direction i of the link.
     pub dir: u8,
-    /// Wall fraction q ∈ [0, 1): the crossing is at node + q c_i.
+    /// Wall fraction q ∈ [0, 1]: the crossing is at node + q c_i (0 or 1 only for a node lying
+    /// on the surface, see [`link_crossing`]).
     pub q: f64,
     /// Triangle crossed.
     pub triangle: u32,
@@ -80,6 +81,37 @@ pub fn segment_triangle(
     }
     let t = dot(e2, qv) * inv;
     Some((t, u, v))
+}
+
+/// Wall fractions this close to 0 or 1 count as a node lying on the surface.
+const ON_SURFACE_TOL: f64 = 1e-12;
+
+/// Where the link o → o + d crosses triangle (a, b, c), as (q, u, v), or `None`.
+///
+/// A node lying exactly on the triangle's plane (q = 0 at the link's start, or q = 1 at its end)
+/// belongs to the side the normal (b − a) × (c − a) points to, as in the refill's sign test
+/// (distance ≥ 0), so such a link counts only when it leaves that side: the node's own links
+/// into the other side (q = 0) and the other side's links onto it (q = 1). Taking q ∈ [0, 1) for
+/// every link instead let a plate lying on a node plane leak both ways through those nodes: a
+/// held plate there felt no drag at all.
+pub fn link_crossing(
+    o: [f64; 3],
+    d: [f64; 3],
+    a: [f64; 3],
+    b: [f64; 3],
+    c: [f64; 3],
+) -> Option<(f64, f64, f64)> {
+    let (q, u, v) = segment_triangle(o, d, a, b, c)?;
+    let towards_normal = dot(d, cross(sub(b, a), sub(c, a))) > 0.0;
+    if q.abs() <= ON_SURFACE_TOL {
+        // Start on the surface, so on the normal side: a crossing only when heading away.
+        (!towards_normal).then_some((0.0, u, v))
+    } else if (q - 1.0).abs() <= ON_SURFACE_TOL {
+        // End on the surface, so on the normal side: a crossing only when arriving from behind.
+        towards_normal.then_some((1.0, u, v))
+    } else {
+        (0.0..1.0).contains(&q).then_some((q, u, v))
+    }
 }
 
 /// Clamps barycentric weights found with tolerance onto the triangle.
@@ -198,18 +230,16 @@ fn triangle_crossings(
                     if (d0 > margin && d1 > margin) || (d0 < -margin && d1 < -margin) {
                         continue;
                     }
-                    if let Some((q, u, v)) = segment_triangle(o, *d, a, b, c) {
-                        if (0.0..1.0).contains(&q) {
-                            let node = wrap(dims, [x, y, z]);
-                            out.push(Crossing {
-                                node,
-                                key: linear(dims, node),
-                                dir: i as u8,
-                                q,
-                                triangle: t as u32,
-                                bary: clamp_bary(u, v),
-                            });
-                        }
+                    if let Some((q, u, v)) = link_crossing(o, *d, a, b, c) {
+                        let node = wrap(dims, [x, y, z]);
+                        out.push(Crossing {
+                            node,
+                            key: linear(dims, node),
+                            dir: i as u8,
+                            q,
+                            triangle: t as u32,
+                            bary: clamp_bary(u, v),
+                        });
                     }
                 }
             }
@@ -370,7 +400,7 @@ mod tests {
         }
     }
 
-    /// Every link of every triangle tested by Möller–Trumbore alone, serially, stable-sorted:
+    /// Every link of every triangle tested by [`link_crossing`] alone, serially, stable-sorted:
     /// the plane pre-test and the parallel gather must not change the result.
     fn brute_force(dims: [usize; 3], tris: &[[u32; 3]], pos: &[[f64; 3]]) -> Vec<Crossing> {
         let mut out = Vec::new();
@@ -384,18 +414,16 @@ mod tests {
                         let o = [x as f64, y as f64, z as f64];
                         for (i, ci) in C.iter().enumerate().skip(1) {
                             let d = ci.map(f64::from);
-                            if let Some((q, u, v)) = segment_triangle(o, d, a, b, c) {
-                                if (0.0..1.0).contains(&q) {
-                                    let node = wrap(dims, [x, y, z]);
-                                    out.push(Crossing {
-                                        node,
-                                        key: linear(dims, node),
-                                        dir: i as u8,
-                                        q,
-                                        triangle: t as u32,
-                                        bary: clamp_bary(u, v),
-                                    });
-                                }
+                            if let Some((q, u, v)) = link_crossing(o, d, a, b, c) {
+                                let node = wrap(dims, [x, y, z]);
+                                out.push(Crossing {
+                                    node,
+                                    key: linear(dims, node),
+                                    dir: i as u8,
+                                    q,
+                                    triangle: t as u32,
+                                    bary: clamp_bary(u, v),
+                                });
                             }
                         }
                     }
@@ -429,6 +457,44 @@ mod tests {
                 assert!(!got.is_empty());
                 assert_eq!(got, want, "{threads} threads");
             }
+        }
+    }
+
+    #[test]
+    fn a_plate_on_a_node_plane_cuts_each_link_pair_once() {
+        // Plate z = 4 with normal +z: nodes at z = 4 belong to the upper side.
+        let (v, t) = mesh::rectangle([1.3, 1.2, 4.0], [6.0, 0.0, 0.0], [0.0, 6.0, 0.0], 3, 3);
+        let mut out = Vec::new();
+        find_crossings([8, 8, 8], &t, &v, &mut out);
+        let find = |node: [i64; 3], c: [i32; 3]| {
+            let dir = C.iter().position(|&d| d == c).unwrap() as u8;
+            out.iter()
+                .find(|x| x.node == node && x.dir == dir)
+                .map(|x| x.q)
+        };
+        let (down, up) = ([0, 0, -1], [0, 0, 1]);
+        assert_eq!(find([4, 4, 4], down), Some(0.0));
+        assert_eq!(find([4, 4, 4], up), None);
+        assert_eq!(find([4, 4, 3], up), Some(1.0));
+        assert_eq!(find([4, 4, 5], down), None);
+        // Every cut link has its reverse cut too, so no population leaks through.
+        for x in &out {
+            let c = C[x.dir as usize];
+            let back = wrap(
+                [8; 3],
+                [
+                    x.node[0] + i64::from(c[0]),
+                    x.node[1] + i64::from(c[1]),
+                    x.node[2] + i64::from(c[2]),
+                ],
+            );
+            let rev = crate::lattice::opposite(x.dir as usize) as u8;
+            assert!(
+                is_crossing(&out, linear([8; 3], back), rev),
+                "link {:?} dir {} has no reverse",
+                x.node,
+                x.dir
+            );
         }
     }
 
