@@ -8,7 +8,7 @@ use serde::Serialize;
 use std::time::Instant;
 
 /// Bytes the AA scheme moves per node update: each of the 19 populations read once and
-/// written once (the halo fill/fold of odd steps is not counted; it is < 5 % at 128³).
+/// written once (the halo fill/fold of odd steps is not counted; it is < 3 % at 128³).
 pub fn bytes_per_update<T: Real>() -> usize {
     38 * T::BYTES
 }
@@ -30,6 +30,11 @@ pub struct CaseResult {
     pub bytes_per_cell_update: usize,
     /// MLUPS / (bandwidth / (38 × bytes per population)).
     pub roofline_fraction: f64,
+    /// Bytes of population storage the case streams through each step. Where this is below
+    /// the last-level cache (480 MiB on the development VM), part of the traffic is served
+    /// from it and the fraction can exceed 1: the bandwidth probe's arrays are larger on
+    /// purpose, so the denominator stays the DRAM figure.
+    pub working_set_bytes: u64,
 }
 
 /// MLUPS of `steps` stream-collide steps on a periodic box of `dims` nodes (a few warm-up
@@ -129,6 +134,7 @@ fn case<T: Real>(name: &str, dims: [usize; 3], steps: u64, mlups: f64) -> CaseRe
         mlups,
         bytes_per_cell_update: bytes_per_update::<T>(),
         roofline_fraction: 0.0,
+        working_set_bytes: crate::field::Populations::<T>::bytes_for(dims) as u64,
     }
 }
 

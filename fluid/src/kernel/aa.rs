@@ -28,6 +28,16 @@ unsafe impl<T> Sync for SyncPtr<T> {}
 /// Runs one AA step on every interior node. `odd` selects the parity; an odd step needs the
 /// halo filled before and folded after (the caller does both).
 pub fn stream_collide<T: Real>(pop: &mut Populations<T>, relax: &Relaxation<T>, odd: bool) {
+    stream_collide_with(pop, relax, odd, Simd::detect());
+}
+
+/// [`stream_collide`] with the instruction set given (`simd` must be supported here).
+fn stream_collide_with<T: Real>(
+    pop: &mut Populations<T>,
+    relax: &Relaxation<T>,
+    odd: bool,
+    simd: Simd,
+) {
     let [nx, ny, nz] = pop.dims();
     let stride = pop.stride() as isize;
     let mut src = [0isize; Q];
@@ -46,7 +56,6 @@ pub fn stream_collide<T: Real>(pop: &mut Populations<T>, relax: &Relaxation<T>, 
     let plane_len = row_len * pop.padded()[1];
     let base = SyncPtr(pop.raw_mut().as_mut_ptr());
     let relax = *relax;
-    let simd = Simd::detect();
     // Padded coordinate of the interior node a halo coordinate stands for.
     let wrap = |v: isize, n: usize| match v {
         0 => n as isize,
@@ -113,7 +122,7 @@ pub fn stream_collide<T: Real>(pop: &mut Populations<T>, relax: &Relaxation<T>, 
 const X_CROSSING: [usize; 10] = [1, 2, 7, 8, 9, 10, 11, 12, 13, 14];
 
 /// Which instruction set the row loop was compiled for, chosen once per call.
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Debug)]
 enum Simd {
     Avx512,
     Avx2,
@@ -258,4 +267,65 @@ unsafe fn row_lanes<T: Real, const N: usize>(
     tail!(2);
     tail!(1);
     debug_assert_eq!(x, n);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::halo::{HaloExchange, Periodic};
+
+    /// Every instruction set this machine has gives the populations of the plain path bit for
+    /// bit (rows of 37 nodes: full chunks and every tail width, both parities).
+    #[test]
+    fn every_vector_path_equals_the_plain_one() {
+        fn run<T: Real>(simd: Simd) -> Vec<f64> {
+            let dims = [37, 5, 4];
+            let mut pop = Populations::<T>::new(dims);
+            let halo = Periodic::new(&pop);
+            let [px, py, _] = pop.padded();
+            for z in 1..=dims[2] {
+                for y in 1..=dims[1] {
+                    for x in 1..=dims[0] {
+                        let cell = x + px * (y + py * z);
+                        for q in 0..Q {
+                            let v = 1e-3 * ((q * 7 + x * 3 + y * 5 + z * 11) % 17) as f64;
+                            let i = pop.index(q, cell);
+                            pop.set(i, T::from_f64(v - 8e-3));
+                        }
+                    }
+                }
+            }
+            let relax = Relaxation::<T>::new(0.02, [1e-5, -2e-5, 3e-5]);
+            for step in 0..4 {
+                let odd = step % 2 == 1;
+                if odd {
+                    halo.fill(&mut pop);
+                }
+                stream_collide_with(&mut pop, &relax, odd, simd);
+                if odd {
+                    halo.fold(&mut pop);
+                }
+            }
+            pop.raw().iter().map(|v| v.to_f64()).collect()
+        }
+        let mut paths = vec![];
+        #[cfg(target_arch = "x86_64")]
+        {
+            if std::arch::is_x86_feature_detected!("avx512f") {
+                paths.push(Simd::Avx512);
+            }
+            if std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+            {
+                paths.push(Simd::Avx2);
+            }
+        }
+        let plain32 = run::<f32>(Simd::Plain);
+        let plain64 = run::<f64>(Simd::Plain);
+        assert!(plain32.iter().any(|&v| v != 0.0));
+        for simd in paths {
+            assert!(run::<f32>(simd) == plain32, "{simd:?} f32");
+            assert!(run::<f64>(simd) == plain64, "{simd:?} f64");
+        }
+    }
 }
