@@ -1,4 +1,4 @@
-/* flexswim coordinator-slave protocol, version 1: the C rendering of docs/PROTOCOL.md for
+/* flexswim coordinator-slave protocol, version 2: the C rendering of docs/PROTOCOL.md for
  * slaves written in C or C++ against iceoryx2's bindings. The system test
  * `c_header_matches_the_rust_layout` compiles this header against the Rust layout
  * (sizes and every field offset), so the two cannot drift apart. */
@@ -7,7 +7,7 @@
 
 #include <stdint.h>
 
-#define FLEXSWIM_PROTOCOL_VERSION 1u
+#define FLEXSWIM_PROTOCOL_VERSION 2u
 #define FLEXSWIM_DIAGNOSTIC_SLOTS 16
 #define FLEXSWIM_STATE_CHUNK_BYTES (4u << 20)
 
@@ -26,7 +26,11 @@ enum flexswim_kind {
     FLEXSWIM_DO_STEP = 3,
     FLEXSWIM_GET_STATE = 4,
     FLEXSWIM_SET_STATE = 5,
-    FLEXSWIM_TERMINATE = 6
+    FLEXSWIM_TERMINATE = 6,
+    /* Version 2: payload 3 doubles dv; every velocity the slave holds becomes v - dv,
+     * positions unchanged (docs/PROTOCOL.md section 4.4). Refuse with FLEXSWIM_BAD_INPUT if
+     * the model cannot. */
+    FLEXSWIM_SHIFT_FRAME = 7
 };
 
 enum flexswim_status {

@@ -8,7 +8,9 @@ use crate::master::{Master, MasterError};
 use crate::progress::Progress;
 use crate::record::outdir::OutputDir;
 use crate::record::{self, Recorder};
+use crate::settings::CoordinatorSpec;
 use crate::supervise::SlaveCommand;
+use crate::swimmer::col;
 use crate::testing::{TestFluid, TestSolid};
 use crate::transport::{IpcSession, SlaveLink, ThreadSlave};
 use serde::{Deserialize, Serialize};
@@ -60,8 +62,10 @@ pub struct LaunchPlan {
 
 /// A run to execute.
 pub struct RunRequest {
-    /// The validated spec.
+    /// The validated spec (what the slaves are sent).
     pub spec: Spec,
+    /// The `[coordinator]` section.
+    pub settings: CoordinatorSpec,
     /// Output directory (must not exist).
     pub out: PathBuf,
     /// Slaves and supervision.
@@ -304,6 +308,7 @@ fn drive<F: SlaveLink, S: SlaveLink>(
         let cp = Checkpoint {
             format: CHECKPOINT_FORMAT,
             spec_toml: spec.to_toml_string(),
+            settings: req.settings.clone(),
             launch: req.plan.clone(),
             master: state,
             recorder: recorder.clone(),
@@ -314,6 +319,17 @@ fn drive<F: SlaveLink, S: SlaveLink>(
         Ok(path)
     };
     let u0 = spec.swimmer.length / period;
+    let period_steps = period.round().max(1.0) as u64;
+    let follows = req.settings.follows(spec);
+    let start_x = recorder.geometry.centroid(&mesh.initial)[0];
+    // Lab-frame centroid x after `steps` steps (0: the mesh as set up, in the lab frame).
+    let lab_x = |rec: &Recorder, steps: u64| match steps {
+        0 => start_x,
+        s => {
+            let r = &rec.rows[s as usize - 1].values;
+            r[col::CM_X] + r[col::FRAME_X]
+        }
+    };
     let mut node_updates = 0.0;
     while master.steps_done() < total {
         if stop.load(Ordering::SeqCst) {
@@ -333,18 +349,34 @@ fn drive<F: SlaveLink, S: SlaveLink>(
             master.surface(),
             master.fluid_output(),
             master.solid_output(),
+            &master.frame(),
         );
         node_updates += master.fluid_output().diagnostics[diag::FLUID_NODE_UPDATES];
-        let back = period.round() as usize;
-        let u = if recorder.rows.len() > back {
-            let (a, b) = (
-                &recorder.rows[recorder.rows.len() - 1 - back],
-                &recorder.rows[recorder.rows.len() - 1],
-            );
-            -((b.values[8] - a.values[8]) / period - b.values[19]) / u0
+        // U over the last period in the lab frame (the far field measured now, in the grid
+        // frame, plus the frame's velocity).
+        let u = if done >= period_steps {
+            let last = &recorder.rows[done as usize - 1].values;
+            let far = last[col::FAR_X] + last[col::FRAME_VX];
+            -((lab_x(&recorder, done) - lab_x(&recorder, done - period_steps))
+                / period_steps as f64
+                - far)
+                / u0
         } else {
             f64::NAN
         };
+        if follows && done < total && crate::follow::is_shift_step(done, period_steps) {
+            let grid_x = recorder.rows[done as usize - 1].values[col::CM_X];
+            let dv = crate::follow::frame_shift(
+                lab_x(&recorder, done),
+                lab_x(&recorder, done - period_steps),
+                period_steps,
+                grid_x,
+                start_x,
+                master.frame().velocity[0],
+                req.settings.recentre_periods,
+            );
+            master.shift_frame([dv, 0.0, 0.0])?;
+        }
         let fluid_s = master.timing().fluid_s;
         let mlups = if fluid_s > 0.0 {
             node_updates / fluid_s / 1e6
@@ -361,6 +393,7 @@ fn drive<F: SlaveLink, S: SlaveLink>(
     let timing = master.timing();
     let summary = record::summary::build(
         spec,
+        &req.settings,
         &recorder,
         &timing,
         wall.elapsed().as_secs_f64(),
@@ -397,6 +430,7 @@ mod tests {
                 crate::testing::TEST_RIGIDITY.into(),
             ])
             .unwrap(),
+            settings: CoordinatorSpec::default(),
             out,
             plan: LaunchPlan {
                 slaves,

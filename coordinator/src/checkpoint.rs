@@ -6,12 +6,13 @@
 use crate::app::LaunchPlan;
 use crate::master::{MasterState, Timing};
 use crate::record::Recorder;
+use crate::settings::CoordinatorSpec;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Format version of the checkpoint file; bumped when [`Checkpoint`] changes.
-pub const CHECKPOINT_FORMAT: u32 = 2;
+pub const CHECKPOINT_FORMAT: u32 = 3;
 
 /// One checkpoint.
 #[derive(Debug, Clone, Serialize, Deserialize)]
@@ -20,6 +21,8 @@ pub struct Checkpoint {
     pub format: u32,
     /// The resolved spec as TOML.
     pub spec_toml: String,
+    /// The `[coordinator]` section.
+    pub settings: CoordinatorSpec,
     /// How the slaves were launched.
     pub launch: LaunchPlan,
     /// Master and slave states.
@@ -115,6 +118,7 @@ mod tests {
         Checkpoint {
             format: CHECKPOINT_FORMAT,
             spec_toml: "[run]\nperiods = 1.0\n".into(),
+            settings: CoordinatorSpec::default(),
             launch: LaunchPlan {
                 slaves: Slaves::InProcessTestDoubles,
                 timeout_s: 3.0,
@@ -125,6 +129,10 @@ mod tests {
                 surface: mesh.initial.clone(),
                 fluid: vec![1, 2, 3],
                 solid: vec![],
+                frame: crate::master::GridFrame {
+                    velocity: [-0.01, 0.0, 0.0],
+                    displacement: [-3.5, 0.0, 0.0],
+                },
             },
             recorder: Recorder::new(&mesh, 40.0, 5),
             timing: Timing::default(),
@@ -141,6 +149,8 @@ mod tests {
         let back = Checkpoint::read(&path).unwrap();
         assert_eq!(back.master.step, 7);
         assert_eq!(back.master.fluid, vec![1, 2, 3]);
+        assert_eq!(back.master.frame, cp.master.frame);
+        assert_eq!(back.settings, cp.settings);
         assert_eq!(back.recorder, cp.recorder);
         assert_eq!(back.launch, cp.launch);
 

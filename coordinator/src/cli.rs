@@ -99,7 +99,7 @@ pub const DEFAULT_CASE: [&str; 12] = [
     "fluid.coarse_cells=[160, 64, 80]",
     "fluid.fine_cells=[100, 40, 60]",
     "fluid.fine_offset=[40.0, 44.0, 50.0]",
-    "fluid.standalone.position=[70.0, 64.0, 80.0]",
+    "coordinator.plate_position=[70.0, 64.0, 80.0]",
     "fluid.free_stream=[0.015, 0.0, 0.0]",
     "run.periods=5.0",
 ];
@@ -147,15 +147,13 @@ fn check_timeout(t: f64) -> Result<f64, (i32, String)> {
 }
 
 fn plan_run(args: RunArgs) -> Result<RunRequest, (i32, String)> {
-    let spec = match &args.spec {
-        Some(path) => Spec::load(path, &args.sets),
-        None => {
-            let mut sets: Vec<String> = DEFAULT_CASE.iter().map(|s| s.to_string()).collect();
-            sets.extend(args.sets.iter().cloned());
-            Spec::from_overrides(&sets)
-        }
-    }
-    .map_err(bad)?;
+    let defaults: &[&str] = if args.spec.is_some() {
+        &[]
+    } else {
+        &DEFAULT_CASE
+    };
+    let (spec, settings) =
+        crate::settings::load(args.spec.as_deref(), defaults, &args.sets).map_err(bad)?;
     if let Some(p) = args.checkpoint_every {
         if !(p.is_finite() && p > 0.0) {
             return Err(bad(format!(
@@ -181,6 +179,7 @@ fn plan_run(args: RunArgs) -> Result<RunRequest, (i32, String)> {
     };
     Ok(RunRequest {
         spec,
+        settings,
         out: args.out,
         plan: LaunchPlan {
             slaves,
@@ -210,6 +209,7 @@ fn plan_resume(args: ResumeArgs) -> Result<RunRequest, (i32, String)> {
     }
     Ok(RunRequest {
         spec,
+        settings: cp.settings.clone(),
         out: args.dir,
         plan,
         run_id: run_id(&args.slaves),

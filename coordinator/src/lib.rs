@@ -3,15 +3,19 @@
 //! ([`transport`]), launching and supervising slave executables ([`supervise`]), checkpoints
 //! ([`checkpoint`]), recording ([`record`]), progress display ([`progress`]), and the run
 //! orchestration behind the `coordinator` command ([`app`], [`cli`]), the real solvers'
-//! factories for in-process runs ([`solvers`]). [`testing`] holds the
+//! factories for in-process runs ([`solvers`]), the `[coordinator]` spec section
+//! ([`settings`]) and following a free swimmer with the grid frame ([`follow`]). [`testing`] holds the
 //! test-double slaves used by the system tests (not physics).
 
 pub mod app;
+mod blob;
 pub mod checkpoint;
 pub mod cli;
+pub mod follow;
 pub mod master;
 pub mod progress;
 pub mod record;
+pub mod settings;
 pub mod solvers;
 pub mod supervise;
 pub mod swimmer;

@@ -3,7 +3,11 @@
 //! 1. set-up: the solid defines the surface mesh and its substep count, which must equal the
 //!    spec's `run.substeps` (8 by default) or the solid is refused; the fluid receives the mesh;
 //! 2. each step n: the fluid takes the surface state S_n and returns nodal forces F_n;
-//! 3. the solid takes F_n, must report exactly `substeps` substeps, and returns S_{n+1}.
+//! 3. the solid takes F_n, must report exactly `substeps` substeps, and returns S_{n+1};
+//! 4. between steps, on request ([`Master::shift_frame`]): both slaves and the surface state
+//!    the master holds move into a frame moving at +dv (velocities v − dv, positions kept), and
+//!    the master accumulates the frame's velocity V = Σ dv and displacement X = Σ V per step
+//!    relative to the run's initial (lab) frame.
 //!
 //! The master owns its buffers, so a step allocates nothing; it times each call and splits
 //! the round trip into the model's own compute time and transport.
@@ -98,6 +102,16 @@ pub struct Master<F: SlaveLink, S: SlaveLink> {
     solid_out: StepOutput,
     step: u64,
     timing: Timing,
+    frame: GridFrame,
+}
+
+/// The grid frame relative to the run's initial frame (lab frame), fine units.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct GridFrame {
+    /// V = Σ dv: the grid frame's velocity (per step).
+    pub velocity: [f64; 3],
+    /// X = Σ over steps of V: how far the grid frame has moved.
+    pub displacement: [f64; 3],
 }
 
 /// What the master must store to continue a run bit for bit.
@@ -108,9 +122,13 @@ pub struct MasterState {
     /// The surface state S_step.
     pub surface: Vec<f64>,
     /// The fluid's state blob.
+    #[serde(with = "crate::blob")]
     pub fluid: Vec<u8>,
     /// The solid's state blob.
+    #[serde(with = "crate::blob")]
     pub solid: Vec<u8>,
+    /// The grid frame.
+    pub frame: GridFrame,
 }
 
 impl<F: SlaveLink, S: SlaveLink> Master<F, S> {
@@ -126,6 +144,7 @@ impl<F: SlaveLink, S: SlaveLink> Master<F, S> {
             solid_out: StepOutput::zeros(0),
             step: 0,
             timing: Timing::default(),
+            frame: GridFrame::default(),
         }
     }
 
@@ -222,9 +241,50 @@ impl<F: SlaveLink, S: SlaveLink> Master<F, S> {
             });
         }
         std::mem::swap(&mut self.surface, &mut self.solid_out.data);
+        for a in 0..3 {
+            self.frame.displacement[a] += self.frame.velocity[a];
+        }
         self.step += 1;
         self.timing.steps += 1;
         Ok(())
+    }
+
+    /// Stage 4 of the module doc: the fluid, then the solid, then the surface the master
+    /// holds move into the frame moving at +`dv` relative to the current grid frame.
+    pub fn shift_frame(&mut self, dv: [f64; 3]) -> Result<(), MasterError> {
+        let step = self.step;
+        let fail = |role, source| MasterError::Slave {
+            role,
+            phase: "shift-frame",
+            step: Some(step),
+            source,
+        };
+        let started = Instant::now();
+        self.fluid
+            .shift_frame(step, dv)
+            .map_err(|e| fail(Role::Fluid, e))?;
+        let fluid_done = Instant::now();
+        self.timing
+            .add(Role::Fluid, fluid_done - started, self.fluid.last_compute());
+        self.solid
+            .shift_frame(step, dv)
+            .map_err(|e| fail(Role::Solid, e))?;
+        self.timing
+            .add(Role::Solid, fluid_done.elapsed(), self.solid.last_compute());
+        for node in self.surface.chunks_exact_mut(6) {
+            for (v, d) in node[3..].iter_mut().zip(dv) {
+                *v -= d;
+            }
+        }
+        for (v, d) in self.frame.velocity.iter_mut().zip(dv) {
+            *v += d;
+        }
+        Ok(())
+    }
+
+    /// The grid frame relative to the run's initial frame.
+    pub fn frame(&self) -> GridFrame {
+        self.frame
     }
 
     /// Steps completed so far (the index of the next step).
@@ -287,6 +347,7 @@ impl<F: SlaveLink, S: SlaveLink> Master<F, S> {
             surface: self.surface.clone(),
             fluid,
             solid,
+            frame: self.frame,
         })
     }
 
@@ -322,6 +383,7 @@ impl<F: SlaveLink, S: SlaveLink> Master<F, S> {
             })?;
         self.surface.copy_from_slice(&state.surface);
         self.step = state.step;
+        self.frame = state.frame;
         Ok(())
     }
 

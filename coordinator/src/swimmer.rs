@@ -1,8 +1,11 @@
 //! Swimmer diagnostics the coordinator computes from what crosses the wire: leading edge,
 //! trailing edge and centroid of the surface, the total hydrodynamic force, and the slaves'
 //! diagnostic slots, one [`Row`] per step. The leading (trailing) edge is the set of nodes
-//! with the smallest (largest) x in the set-up mesh.
+//! with the smallest (largest) x in the set-up mesh. Positions and velocities are in the grid
+//! frame; the last two columns give the grid frame's motion relative to the lab frame when the
+//! coordinator follows the swimmer ([`crate::master::GridFrame`]).
 
+use crate::master::GridFrame;
 use serde::{Deserialize, Serialize};
 use shared::protocol::diag;
 use shared::slave::{StepOutput, SurfaceMesh};
@@ -34,10 +37,12 @@ pub const COLUMNS: [&str; NCOL] = [
     "moment_x",
     "moment_y",
     "moment_z",
+    "frame_velocity_x",
+    "frame_x",
 ];
 
 /// Number of values in a [`Row`].
-pub const NCOL: usize = 25;
+pub const NCOL: usize = 27;
 
 /// Index of each column in [`Row::values`].
 pub mod col {
@@ -67,6 +72,11 @@ pub mod col {
     pub const TE_ANGLE: usize = 21;
     /// Moment about the centroid, x (y, z follow).
     pub const MOMENT_X: usize = 22;
+    /// The grid frame's velocity V_x relative to the lab frame during this step (0 unless the
+    /// coordinator follows the swimmer).
+    pub const FRAME_VX: usize = 25;
+    /// The grid frame's displacement X_x after this step: lab x = grid x + X_x.
+    pub const FRAME_X: usize = 26;
 }
 
 /// One sample of the time series: the state after step `step` (time = step + 1).
@@ -156,7 +166,15 @@ impl SurfaceGeometry {
         (-n[0]).atan2(n[2])
     }
 
-    /// The row after step `step`, from the new surface and both slaves' outputs.
+    /// Centroid of the body nodes of `surface` (6 values per node).
+    pub fn centroid(&self, surface: &[f64]) -> [f64; 3] {
+        let mut c = [0.0; 3];
+        Self::mean(surface, &self.body, &mut c);
+        c
+    }
+
+    /// The row after step `step`, from the new surface, both slaves' outputs and the grid
+    /// frame.
     pub fn sample(
         &self,
         step: u64,
@@ -164,6 +182,7 @@ impl SurfaceGeometry {
         surface: &[f64],
         fluid: &StepOutput,
         solid: &StepOutput,
+        frame: &GridFrame,
     ) -> Row {
         let mut v = [0.0; NCOL];
         let time = step as f64;
@@ -194,6 +213,8 @@ impl SurfaceGeometry {
         v[20] = fluid.diagnostics[diag::FLUID_MAX_MACH];
         v[col::TE_ANGLE] = self.te_angle(surface);
         v[col::MOMENT_X..col::MOMENT_X + 3].copy_from_slice(&m);
+        v[col::FRAME_VX] = frame.velocity[0];
+        v[col::FRAME_X] = frame.displacement[0];
         Row { step, values: v }
     }
 }

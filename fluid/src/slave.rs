@@ -9,10 +9,12 @@
 //! y = 0, rest plane z = 0); the fluid's global frame is fine units from the coarse box's lower
 //! corner. A surface point p is at p + `fluid.standalone_position()` in the fluid (the
 //! `[fluid.standalone] position` key, default 50 units behind the fine box's −x face, centred
-//! in y and z). Forces are frame-independent.
+//! in y and z; coupled runs set it as `coordinator.plate_position`). Forces are
+//! frame-independent.
 //!
 //! Diagnostics that need a pass over the whole field (momentum, Mach) are refreshed on the
-//! steps that complete a `run.output_interval` (and on the first step), and held in between;
+//! steps that complete a `run.output_interval` (and on the first step, and at a change of
+//! frame), and held in between;
 //! the far-field velocity, a plane average, is measured every step.
 //!
 //! Written by the coordinator work as `coordinator/src/fluid_slave.rs`; kept here so the `fluid`
@@ -274,7 +276,8 @@ impl Slave for FluidSlave {
                     step: input.step,
                     message: format!(
                         "surface node {k} at {p:?} left the fine box's active region \
-                         ({:?} to {:?}): move the plate (fluid.standalone.position) or \
+                         ({:?} to {:?}): move the plate (coordinator.plate_position), let \
+                         the coordinator follow the swimmer (coordinator.follow_swimmer) or \
                          match fluid.free_stream to the swimming speed",
                         [0, 1, 2].map(|a| o[a] + 2.0),
                         [0, 1, 2].map(|a| o[a] + n[a] as f64 - 3.0)
@@ -351,6 +354,28 @@ impl Slave for FluidSlave {
 
     fn terminate(&mut self) -> Result<(), SlaveError> {
         self.solver = None;
+        Ok(())
+    }
+
+    /// A Galilean change of frame of the whole fluid (`SurfaceSolver::shift_frame`: u − dv at
+    /// unchanged density and non-equilibrium part, on both levels). The surface moves into the
+    /// same frame through the velocities the solid sends next. The field-wide diagnostics are
+    /// refreshed now, so what the next steps report is in the new frame and a checkpoint
+    /// taken here resumes to the same numbers.
+    fn shift_frame(&mut self, steps_done: u64, dv: [f64; 3]) -> Result<(), SlaveError> {
+        let solver = self
+            .solver
+            .as_mut()
+            .ok_or_else(|| SlaveError::BadSetUp("shift_frame before set_up".into()))?;
+        both!(solver, s => s.shift_frame(dv)).map_err(|e| {
+            SlaveError::BadInput(format!("frame shift after step {steps_done}: {e}"))
+        })?;
+        if let (Some((p, u)), _) = diagnostics(solver, true) {
+            self.held = Held {
+                momentum: p,
+                max_mach: u * 3f64.sqrt(),
+            };
+        }
         Ok(())
     }
 }

@@ -2,7 +2,8 @@
 //! implements, and the data it exchanges. A slave is first instantiated from the spec by its
 //! own constructor (the [`SlaveFactory`] a server runs), then driven through
 //! [`Slave::set_up`] → [`Slave::do_step`]… → [`Slave::terminate`], with
-//! [`Slave::get_state`]/[`Slave::set_state`] for checkpoints. The transport (threads or
+//! [`Slave::get_state`]/[`Slave::set_state`] for checkpoints, and [`Slave::shift_frame`]
+//! between steps when the coordinator moves the frame of reference with a free swimmer. The transport (threads or
 //! iceoryx2) is not the slave's concern: the coordinator's proxies implement this same trait.
 //!
 //! Array layouts (fixed for every implementation, and on the wire, docs/PROTOCOL.md §4):
@@ -218,6 +219,71 @@ pub trait Slave {
 
     /// Releases resources; no other call follows.
     fn terminate(&mut self) -> Result<(), SlaveError>;
+
+    /// Changes the frame of reference between two steps (`steps_done` of them so far) to one
+    /// moving at +`dv` relative to the current one (fine lattice units per step): every
+    /// velocity the model holds becomes v − dv, positions and everything else unchanged (a
+    /// Galilean change of frame). The next `do_step` continues in the new frame. A model that
+    /// cannot do this (its motion is tied to the grid) refuses with [`SlaveError::BadInput`],
+    /// which is also what this default does.
+    fn shift_frame(&mut self, steps_done: u64, dv: [f64; 3]) -> Result<(), SlaveError> {
+        let _ = (steps_done, dv);
+        Err(SlaveError::BadInput(format!(
+            "this {} model cannot change its frame of reference (coordinator.follow_swimmer)",
+            self.role()
+        )))
+    }
+}
+
+/// The accumulated change of frame of a slave whose motion is prescribed in the original
+/// (lab) frame: after shifts by dv₁, dv₂, … the frame moves at V = Σ dv and has moved by
+/// X(t) = ∫ V dt, so a prescribed point p(t), v(t) is at p(t) − X(t) moving at v(t) − V.
+/// X is kept as its value at the last shift plus V (t − t_last), so that at the moment of a
+/// shift the positions are bit for bit those before it. Serialisable for state blobs.
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct MovingFrame {
+    /// V, the frame's velocity relative to the lab frame.
+    pub velocity: [f64; 3],
+    /// X at `since`.
+    pub origin: [f64; 3],
+    /// Time of the last shift, fluid steps.
+    pub since: f64,
+}
+
+impl MovingFrame {
+    /// X(t), the displacement of the frame at time `t`.
+    pub fn displacement(&self, t: f64) -> [f64; 3] {
+        let dt = t - self.since;
+        [0, 1, 2].map(|a| self.origin[a] + self.velocity[a] * dt)
+    }
+
+    /// A shift by `dv` at time `t`.
+    pub fn shift(&mut self, t: f64, dv: [f64; 3]) {
+        self.origin = self.displacement(t);
+        self.since = t;
+        for (v, d) in self.velocity.iter_mut().zip(dv) {
+            *v += d;
+        }
+    }
+
+    /// Whether the frame is still the lab frame (no shift or only zero shifts).
+    pub fn is_lab(&self) -> bool {
+        self.velocity == [0.0; 3] && self.origin == [0.0; 3]
+    }
+
+    /// Moves a surface state (6 values per node, lab frame at time `t`) into this frame.
+    pub fn apply(&self, t: f64, surface: &mut [f64]) {
+        if self.is_lab() {
+            return;
+        }
+        let x = self.displacement(t);
+        for node in surface.chunks_exact_mut(6) {
+            for a in 0..3 {
+                node[a] -= x[a];
+                node[3 + a] -= self.velocity[a];
+            }
+        }
+    }
 }
 
 /// Builds a slave from the resolved spec (FMI's "instantiate"). Servers and the in-process
@@ -242,6 +308,9 @@ impl<S: Slave + ?Sized> Slave for Box<S> {
     }
     fn terminate(&mut self) -> Result<(), SlaveError> {
         (**self).terminate()
+    }
+    fn shift_frame(&mut self, steps_done: u64, dv: [f64; 3]) -> Result<(), SlaveError> {
+        (**self).shift_frame(steps_done, dv)
     }
 }
 
@@ -270,6 +339,25 @@ mod tests {
             initial: vec![0.0; 17],
         };
         assert!(ragged.check().is_err());
+    }
+
+    /// A point prescribed in the lab frame keeps its position at the moment of a shift and
+    /// then moves at v − V; two shifts add up.
+    #[test]
+    fn moving_frame_displaces_prescribed_motion() {
+        let mut f = MovingFrame::default();
+        let mut s = vec![1.0, 2.0, 3.0, 0.5, 0.0, 0.0];
+        f.apply(10.0, &mut s);
+        assert_eq!(s, vec![1.0, 2.0, 3.0, 0.5, 0.0, 0.0]);
+        f.shift(10.0, [0.25, 0.0, 0.0]);
+        assert_eq!(f.displacement(10.0), [0.0; 3]);
+        assert_eq!(f.displacement(14.0), [1.0, 0.0, 0.0]);
+        f.shift(14.0, [0.25, 0.0, -0.5]);
+        assert_eq!(f.velocity, [0.5, 0.0, -0.5]);
+        assert_eq!(f.displacement(16.0), [2.0, 0.0, -1.0]);
+        let mut s = vec![1.0, 2.0, 3.0, 0.5, 0.0, 0.0];
+        f.apply(16.0, &mut s);
+        assert_eq!(s, vec![-1.0, 2.0, 4.0, 0.0, 0.0, 0.5]);
     }
 
     #[test]

@@ -15,9 +15,16 @@
 //! motion; the power the actuator delivers is P = −Σ F_i · v_i, reported per step as the mean
 //! over the substeps (the substep count is the configured one: the motion is exact at every
 //! substep, so the 8:1 ratio is honoured without integrating anything).
+//!
+//! The motion is prescribed in the lab frame. When the coordinator changes the grid frame
+//! (`Slave::shift_frame`, following a swimmer) the plate keeps its lab-frame motion and is
+//! reported in the grid frame, p(t) − X(t) and v(t) − V ([`MovingFrame`]); the power stays the
+//! lab-frame actuator power.
 
 use shared::protocol::{diag, DIAGNOSTIC_SLOTS};
-use shared::slave::{Role, SetUpReply, Slave, SlaveError, StepInput, StepOutput, SurfaceMesh};
+use shared::slave::{
+    MovingFrame, Role, SetUpReply, Slave, SlaveError, StepInput, StepOutput, SurfaceMesh,
+};
 use shared::Spec;
 use std::f64::consts::PI;
 
@@ -231,7 +238,11 @@ pub struct RigidSlave {
     rest: Vec<[f64; 2]>,
     triangles: Vec<[u32; 3]>,
     steps: u64,
+    frame: MovingFrame,
 }
+
+/// Bytes of the state blob: the step count and the frame (7 `f64`), little-endian.
+const STATE_BYTES: usize = 8 + 7 * 8;
 
 impl RigidSlave {
     /// Builds the plate's grid.
@@ -261,6 +272,7 @@ impl RigidSlave {
             rest,
             triangles,
             steps: 0,
+            frame: MovingFrame::default(),
         })
     }
 
@@ -269,8 +281,14 @@ impl RigidSlave {
         &self.config
     }
 
-    /// Writes the surface state (6 values per node) at time `t`.
+    /// Writes the surface state (6 values per node) at time `t` in the grid frame.
     pub fn surface(&self, t: f64, out: &mut [f64]) {
+        self.lab_surface(t, out);
+        self.frame.apply(t, out);
+    }
+
+    /// Writes the surface state at time `t` in the lab frame (the prescribed motion).
+    pub fn lab_surface(&self, t: f64, out: &mut [f64]) {
         let p = self.config.pose(t);
         let (s, c) = p.angle.sin_cos();
         let xp = self.config.pivot * self.config.chord;
@@ -339,7 +357,7 @@ impl Slave for RigidSlave {
         let mut power = 0.0;
         for k in 1..=m {
             let t = input.time + f64::from(k) / f64::from(m);
-            self.surface(t, &mut output.data);
+            self.lab_surface(t, &mut output.data);
             let p: f64 = input
                 .data
                 .chunks_exact(3)
@@ -354,7 +372,8 @@ impl Slave for RigidSlave {
                 *d -= v;
             }
         }
-        // output.data now holds the state at t + 1.
+        // output.data now holds the lab-frame state at t + 1.
+        self.frame.apply(input.time + 1.0, &mut output.data);
         output.substeps = m;
         output.diagnostics = [0.0; DIAGNOSTIC_SLOTS];
         output.diagnostics[diag::SOLID_INPUT_POWER] = power;
@@ -367,17 +386,44 @@ impl Slave for RigidSlave {
     }
 
     fn get_state(&mut self) -> Result<Vec<u8>, SlaveError> {
-        Ok(self.steps.to_le_bytes().to_vec())
+        let f = &self.frame;
+        let mut out = self.steps.to_le_bytes().to_vec();
+        for v in f.velocity.iter().chain(&f.origin).chain([&f.since]) {
+            out.extend_from_slice(&v.to_le_bytes());
+        }
+        Ok(out)
     }
 
     fn set_state(&mut self, state: &[u8]) -> Result<(), SlaveError> {
-        let bytes: [u8; 8] = state.try_into().map_err(|_| {
-            SlaveError::State(format!(
-                "a rigid plate state is 8 bytes (the step count), got {}",
+        if state.len() != STATE_BYTES {
+            return Err(SlaveError::State(format!(
+                "a rigid plate state is {STATE_BYTES} bytes (the step count and the frame), got {}",
                 state.len()
-            ))
-        })?;
-        self.steps = u64::from_le_bytes(bytes);
+            )));
+        }
+        let word = |k: usize| {
+            let mut b = [0u8; 8];
+            b.copy_from_slice(&state[8 * k..8 * k + 8]);
+            b
+        };
+        let f = |k: usize| f64::from_le_bytes(word(k));
+        self.steps = u64::from_le_bytes(word(0));
+        self.frame = MovingFrame {
+            velocity: [f(1), f(2), f(3)],
+            origin: [f(4), f(5), f(6)],
+            since: f(7),
+        };
+        Ok(())
+    }
+
+    /// The plate keeps its lab-frame motion; from now on it is reported in the new frame.
+    fn shift_frame(&mut self, steps_done: u64, dv: [f64; 3]) -> Result<(), SlaveError> {
+        if !dv.iter().all(|v| v.is_finite()) {
+            return Err(SlaveError::BadInput(format!(
+                "frame shift after step {steps_done}: must be finite, got {dv:?}"
+            )));
+        }
+        self.frame.shift(self.steps as f64, dv);
         Ok(())
     }
 
@@ -443,6 +489,57 @@ mod tests {
         assert!((mesh.initial[0] - mesh.initial[6 * 10]).abs() < 1e-12);
     }
 
+    /// After a change of frame the plate keeps its lab-frame motion: at the shift its positions
+    /// are unchanged, later they lag by V (t − t_shift) and the velocities by V; the power is
+    /// the lab-frame one; the frame survives a state round trip.
+    #[test]
+    fn a_shifted_frame_sees_the_same_lab_motion() {
+        let mut a = RigidSlave::new(config()).unwrap();
+        let mut b = RigidSlave::new(config()).unwrap();
+        let n = a.set_up(None).unwrap().mesh.unwrap().node_count();
+        b.set_up(None).unwrap();
+        let f: Vec<f64> = (0..n).flat_map(|_| [0.3, 0.0, -0.1]).collect();
+        let (mut oa, mut ob) = (StepOutput::zeros(6 * n), StepOutput::zeros(6 * n));
+        let dv = [-0.02, 0.0, 0.005];
+        for step in 0..60u64 {
+            if step == 20 {
+                let before = ob.data.clone();
+                b.shift_frame(step, dv).unwrap();
+                let mut now = vec![0.0; 6 * n];
+                b.surface(20.0, &mut now);
+                for k in 0..n {
+                    assert_eq!(&now[6 * k..6 * k + 3], &before[6 * k..6 * k + 3]);
+                }
+            }
+            if step == 40 {
+                let blob = b.get_state().unwrap();
+                b = RigidSlave::new(config()).unwrap();
+                b.set_up(None).unwrap();
+                b.set_state(&blob).unwrap();
+            }
+            let input = StepInput {
+                step,
+                time: step as f64,
+                data: &f,
+            };
+            a.do_step(input, &mut oa).unwrap();
+            b.do_step(input, &mut ob).unwrap();
+        }
+        let dt = 60.0 - 20.0;
+        for k in 0..n {
+            for (c, d) in dv.iter().enumerate() {
+                let lag = oa.data[6 * k + c] - ob.data[6 * k + c];
+                assert!((lag - d * dt).abs() < 1e-12, "node {k} axis {c}: {lag}");
+                let dvel = oa.data[6 * k + 3 + c] - ob.data[6 * k + 3 + c];
+                assert!((dvel - d).abs() < 1e-15);
+            }
+        }
+        assert_eq!(
+            oa.diagnostics[diag::SOLID_INPUT_POWER],
+            ob.diagnostics[diag::SOLID_INPUT_POWER]
+        );
+    }
+
     /// A uniform force opposing the motion costs positive power; the state round-trips.
     #[test]
     fn power_and_state() {
@@ -479,6 +576,7 @@ mod tests {
         let mut t = RigidSlave::new(config()).unwrap();
         t.set_state(&state).unwrap();
         assert_eq!(t.steps, 101);
+        assert_eq!(state.len(), STATE_BYTES);
         assert!(t.set_state(&[1, 2]).is_err());
         let mut bad = config();
         bad.chord = -1.0;

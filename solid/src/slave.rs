@@ -1,7 +1,12 @@
 //! The plate as a co-simulation slave ([`shared::slave::Slave`], role `Solid`): set-up sends the
 //! triangle list and the initial surface state, each step takes one force per node (held for
 //! the `run.substeps` substeps) and returns positions and velocities, and the state blob
-//! (bincode of [`crate::PlateState`]) resumes a run bit for bit.
+//! (bincode of [`crate::PlateState`]) resumes a run bit for bit. A change of frame (the
+//! coordinator following the free swimmer) subtracts dv_x from every node's x velocity; the
+//! plate's forces depend on positions and on velocity differences only (springs, bending,
+//! dashpots between nodes, eqs. 13–18), so this is the same motion seen from the moving
+//! frame. y and z are prescribed at the leading edge in the lab frame, so only dv_x is
+//! accepted, and only with the leading edge free in x.
 
 use crate::pipeline::Plate;
 use crate::{diagnostics, SolidError};
@@ -161,5 +166,110 @@ impl Slave for PlateSlave {
 
     fn terminate(&mut self) -> Result<(), SlaveError> {
         Ok(())
+    }
+
+    fn shift_frame(&mut self, steps_done: u64, dv: [f64; 3]) -> Result<(), SlaveError> {
+        if !dv.iter().all(|v| v.is_finite()) || dv[1] != 0.0 || dv[2] != 0.0 {
+            return Err(SlaveError::BadInput(format!(
+                "frame shift after step {steps_done}: the plate takes a finite shift in x only \
+                 (its leading edge is prescribed in y and z), got {dv:?}"
+            )));
+        }
+        if self.plate.config().kinematics.held_x {
+            return Err(SlaveError::BadInput(format!(
+                "frame shift after step {steps_done}: the leading edge is held in x \
+                 (actuation.leading_edge = \"held\"), so the plate cannot move with the frame"
+            )));
+        }
+        let mut state = self.plate.state().clone();
+        for v in &mut state.vel {
+            v[0] -= dv[0];
+        }
+        self.plate
+            .restore(state)
+            .map_err(|e| SlaveError::State(e.to_string()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn spec(extra: &[&str]) -> Spec {
+        let mut sets: Vec<String> = [
+            "swimmer.length=16.0",
+            "swimmer.node_spacing=2.0",
+            "actuation.period=200.0",
+            "actuation.amplitude=1.6",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+        sets.extend(extra.iter().map(|s| s.to_string()));
+        Spec::from_overrides(&sets).unwrap()
+    }
+
+    fn step(p: &mut PlateSlave, k: u64, force: &[f64], out: &mut StepOutput) {
+        p.do_step(
+            StepInput {
+                step: k,
+                time: k as f64,
+                data: force,
+            },
+            out,
+        )
+        .unwrap();
+    }
+
+    /// Galilean invariance of the plate under a change of frame in x: a plate shifted by dv
+    /// after 60 steps moves, 90 steps later, exactly as the unshifted one less dv in every x
+    /// velocity and dv (t − 60) in every x position; y, z and the input power are the same
+    /// (to rounding: the dashpots see velocity differences, which change in the last bits).
+    #[test]
+    fn a_frame_shift_is_a_galilean_change() {
+        let spec = spec(&[]);
+        let (mut a, mut b) = (
+            PlateSlave::new(&spec).unwrap(),
+            PlateSlave::new(&spec).unwrap(),
+        );
+        let n = a.set_up(None).unwrap().mesh.unwrap().node_count();
+        b.set_up(None).unwrap();
+        // A uniform drag-like load so the plate does more than plunge.
+        let force: Vec<f64> = (0..n).flat_map(|_| [1e-4, 0.0, -2e-4]).collect();
+        let (mut oa, mut ob) = (StepOutput::zeros(6 * n), StepOutput::zeros(6 * n));
+        let dv = -0.01;
+        for k in 0..150u64 {
+            if k == 60 {
+                b.shift_frame(k, [dv, 0.0, 0.0]).unwrap();
+            }
+            step(&mut a, k, &force, &mut oa);
+            step(&mut b, k, &force, &mut ob);
+        }
+        let dt = 150.0 - 60.0;
+        let scale = oa.data.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+        for k in 0..n {
+            let (sa, sb) = (&oa.data[6 * k..6 * k + 6], &ob.data[6 * k..6 * k + 6]);
+            let expect = [dv * dt, 0.0, 0.0, dv, 0.0, 0.0];
+            for c in 0..6 {
+                let gap = sa[c] - sb[c] - expect[c];
+                assert!(gap.abs() < 1e-11 * scale, "node {k} value {c}: gap {gap:e}");
+            }
+        }
+        let pa = oa.diagnostics[diag::SOLID_INPUT_POWER];
+        let pb = ob.diagnostics[diag::SOLID_INPUT_POWER];
+        assert!((pa - pb).abs() <= 1e-9 * pa.abs(), "{pa} {pb}");
+    }
+
+    /// A plate held in x, or a shift with y or z parts, is refused with the reason.
+    #[test]
+    fn shifts_the_plate_cannot_follow_are_refused() {
+        let mut held = PlateSlave::new(&spec(&["actuation.leading_edge=\"held\""])).unwrap();
+        held.set_up(None).unwrap();
+        let err = held.shift_frame(4, [0.01, 0.0, 0.0]).unwrap_err();
+        assert!(matches!(err, SlaveError::BadInput(_)) && err.to_string().contains("held"));
+        let mut free = PlateSlave::new(&spec(&[])).unwrap();
+        free.set_up(None).unwrap();
+        let err = free.shift_frame(4, [0.01, 0.0, 0.01]).unwrap_err();
+        assert!(err.to_string().contains("x only"), "{err}");
     }
 }

@@ -136,7 +136,8 @@ fn columns(dir: &Path) -> std::collections::HashMap<String, Vec<f64>> {
 #[test]
 fn real_solvers_over_iceoryx2_equal_in_process() {
     let dir = tempfile::tempdir().unwrap();
-    let extra = ["run.periods=0.5", "run.output_interval=10"];
+    // 1.25 periods: the frame shift that follows the swimmer at the end of period 1 is included.
+    let extra = ["run.periods=1.25", "run.output_interval=10"];
     let id = unique_run_id("real-parity");
     let ipc = dir.path().join("ipc");
     ok(
@@ -149,7 +150,11 @@ fn real_solvers_over_iceoryx2_equal_in_process() {
     ok(&coordinator(&a), "in-process run");
     assert_same(&ipc, &threads);
     let c = columns(&ipc);
-    assert_eq!(c["time"].len(), 200);
+    assert_eq!(c["time"].len(), 500);
+    assert!(
+        c["frame_velocity_x"][499] != 0.0,
+        "the frame was not shifted"
+    );
     // The plate really moved the fluid: the force is not zero.
     assert!(c["force_z"].iter().any(|f| f.abs() > 1e-3));
     assert!(pgrep(&format!("--tag {id}( |$)")).is_empty());
@@ -199,12 +204,21 @@ fn real_resume_after_sigkill_equals_uninterrupted() {
 
 /// Momentum balance of the coupled system over 1000 steps, float64, periodic box, no body
 /// force: the fluid's momentum after step 1000 minus after step 1 equals minus the impulse
-/// Σ F of the nodal forces of steps 2..1000, to 1e-8 of Σ |F| per component.
+/// Σ F of the nodal forces of steps 2..1000, to 1e-8 of Σ |F| per component. In the lab frame
+/// (no frame shifts: a shift changes the fluid's momentum by −M dv).
 #[test]
 fn coupled_momentum_balance_float64() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("balance");
-    let mut a = run_args(&out, SMALL, &["run.periods=2.5", "run.output_interval=1"]);
+    let mut a = run_args(
+        &out,
+        SMALL,
+        &[
+            "run.periods=2.5",
+            "run.output_interval=1",
+            "coordinator.follow_swimmer=false",
+        ],
+    );
     a.push("--in-process".into());
     ok(&coordinator(&a), "balance run");
     let c = columns(&out);
@@ -221,6 +235,113 @@ fn coupled_momentum_balance_float64() {
             rel < 1e-8,
             "{axis}: fluid gained {gained}, impulse {impulse}, relative gap {rel:e}"
         );
+    }
+}
+
+/// A two-level box whose free stream (0.83 U0) carries the small plate downstream: L = 12,
+/// τ = 400, ν = 0.02, fine box 36 × 24 × 24 in a 40 × 20 × 20 coarse box (80 × 40 × 40 fine
+/// units), the plate's trailing edge 9.5 units from the edge of the fine box's active region.
+const DRIFTING: &[&str] = &[
+    "fluid.levels=2",
+    "fluid.coarse_cells=[40, 20, 20]",
+    "fluid.fine_cells=[36, 24, 24]",
+    "fluid.fine_offset=[22.0, 8.0, 8.0]",
+    "fluid.viscosity=0.02",
+    "fluid.free_stream=[0.025, 0.0, 0.0]",
+    "coordinator.plate_position=[34.0, 20.0, 20.0]",
+    "swimmer.length=12.0",
+    "swimmer.node_spacing=1.5",
+    "actuation.period=400.0",
+    "actuation.amplitude=1.2",
+    "run.periods=4.0",
+];
+
+/// Following the swimmer (`coordinator.follow_swimmer`, the default for a free plate): the
+/// plate that the free stream carries out of the fine box within 4 periods when the frame is
+/// fixed (the fluid slave stops the run at step 808, naming the node that left) stays within
+/// 6 units of where it started when the frame follows it (measured: 3.96), while the grid
+/// frame moves downstream with it by more than the 9.5 units that were left (measured: 14.8).
+#[test]
+fn following_keeps_a_drifting_plate_in_the_fine_box() {
+    let dir = tempfile::tempdir().unwrap();
+    let fixed = dir.path().join("fixed");
+    let mut a = run_args(&fixed, DRIFTING, &["coordinator.follow_swimmer=false"]);
+    a.push("--in-process".into());
+    let o = coordinator(&a);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("left the fine box"), "{err}");
+    let followed = dir.path().join("followed");
+    let mut a = run_args(&followed, DRIFTING, &[]);
+    a.push("--in-process".into());
+    ok(&coordinator(&a), "followed run");
+    let c = columns(&followed);
+    let x0 = c["cm_x"][0];
+    let worst = c["cm_x"].iter().map(|x| (x - x0).abs()).fold(0.0, f64::max);
+    let (v, lab) = (
+        c["frame_velocity_x"].last().unwrap(),
+        c["frame_x"].last().unwrap(),
+    );
+    eprintln!(
+        "followed: largest centroid offset {worst:.2}, frame velocity {v:.4}, frame moved {lab:.1}"
+    );
+    assert!(worst < 6.0, "the centroid strayed {worst} units");
+    assert!(
+        *v > 0.005 && *lab > 9.5,
+        "frame velocity {v}, displacement {lab}"
+    );
+}
+
+/// Galilean invariance of the coupled run: the small free swimmer in a periodic box with a
+/// free stream 0.02 (0.67 U0), with the frame fixed (the plate drifts through the grid at
+/// ≈ 0.3 U0) and with the frame following it (the plate stays, the grid frame moves at ≈ 0.35
+/// U0), swims at the same U/U0 in every period after the first shift, within 3 %.
+/// Measured: 0.9, 1.2, 1.9 % (periods 2–4, the followed run faster). The tolerance is not
+/// rounding: the scheme is not exactly Galilean invariant — BGK's O(u³) stress error and,
+/// larger here, the moving-boundary terms (bounce-back with the wall velocity, refilled nodes)
+/// act differently on a plate crossing the grid at 0.01 per step than on one at rest in it,
+/// at 8 plate columns per chord; moving the fixed-frame plate by ½ or ¼ cell changes U/U0 by
+/// ≤ 0.3 %, so the gap is the frame, not the plate's sub-cell position.
+#[test]
+fn following_leaves_the_swimming_speed_unchanged() {
+    let dir = tempfile::tempdir().unwrap();
+    let extra = ["fluid.free_stream=[0.02, 0.0, 0.0]", "run.periods=4.0"];
+    let run = |name: &str, more: &[&str]| {
+        let out = dir.path().join(name);
+        let all: Vec<&str> = extra.iter().chain(more).copied().collect();
+        let mut a = run_args(&out, SMALL, &all);
+        a.push("--in-process".into());
+        ok(&coordinator(&a), name);
+        let s: serde_json::Value = serde_json::from_slice(&read(out.join("summary.json"))).unwrap();
+        s["per_period"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| {
+                (
+                    p["U_over_U0"].as_f64().unwrap(),
+                    p["frame_velocity_over_U0"].as_f64().unwrap(),
+                )
+            })
+            .collect::<Vec<_>>()
+    };
+    let fixed = run("fixed", &["coordinator.follow_swimmer=false"]);
+    let followed = run("followed", &[]);
+    for (k, (f, g)) in fixed.iter().zip(&followed).enumerate() {
+        eprintln!(
+            "period {k}: U/U0 fixed {:.4}, followed {:.4} (frame {:.3} U0)",
+            f.0, g.0, g.1
+        );
+    }
+    assert_eq!(
+        fixed[0].0.to_bits(),
+        followed[0].0.to_bits(),
+        "period 1 has no shift yet"
+    );
+    assert!(followed[3].1.abs() > 0.3, "the frame did not follow");
+    for k in 1..4 {
+        let (a, b) = (fixed[k].0, followed[k].0);
+        assert!((a - b).abs() <= 0.03 * a.abs(), "period {k}: {a} vs {b}");
     }
 }
 

@@ -412,7 +412,7 @@ fn wrong_protocol_version_is_refused() {
         args,
         &out,
         &id,
-        "protocol version mismatch: coordinator speaks 1, slave speaks 99",
+        "protocol version mismatch: coordinator speaks 2, slave speaks 99",
     );
 }
 
@@ -548,6 +548,20 @@ fn c_header_matches_the_rust_layout() {
         "FLEXSWIM_PROTOCOL_VERSION".into(),
         PROTOCOL_VERSION as usize,
     );
+    {
+        use shared::protocol::MessageKind as K;
+        for (name, kind) in [
+            ("FLEXSWIM_INSTANTIATE", K::Instantiate),
+            ("FLEXSWIM_SET_UP", K::SetUp),
+            ("FLEXSWIM_DO_STEP", K::DoStep),
+            ("FLEXSWIM_GET_STATE", K::GetState),
+            ("FLEXSWIM_SET_STATE", K::SetState),
+            ("FLEXSWIM_TERMINATE", K::Terminate),
+            ("FLEXSWIM_SHIFT_FRAME", K::ShiftFrame),
+        ] {
+            check(name.into(), kind as usize);
+        }
+    }
     macro_rules! fields {
         ($ty:ty, $c:literal: $($f:ident),*) => {
             $(check(format!("offsetof({}, {})", $c, stringify!($f)), offset_of!($ty, $f));)*

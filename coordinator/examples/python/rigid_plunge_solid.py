@@ -18,8 +18,16 @@ import tomllib
 
 import iceoryx2 as iox2
 
-PROTOCOL_VERSION = 1
-KIND_INSTANTIATE, KIND_SET_UP, KIND_DO_STEP, KIND_GET_STATE, KIND_SET_STATE, KIND_TERMINATE = range(1, 7)
+PROTOCOL_VERSION = 2
+(
+    KIND_INSTANTIATE,
+    KIND_SET_UP,
+    KIND_DO_STEP,
+    KIND_GET_STATE,
+    KIND_SET_STATE,
+    KIND_TERMINATE,
+    KIND_SHIFT_FRAME,
+) = range(1, 8)
 STATUS_OK, STATUS_BAD_INPUT, STATUS_LIFECYCLE, STATUS_VERSION = 0, 1, 2, 3
 STATUS_STATE, STATUS_MALFORMED = 5, 6
 
@@ -83,13 +91,27 @@ class RigidPlate:
         self.omega = 2.0 * math.pi / act["period"]
         self.substeps = spec["run"]["substeps"]
         self.steps = 0
+        # The grid frame (ShiftFrame): velocity V, displacement `origin` at time `since`; the
+        # motion is prescribed in the lab frame, so the grid sees p - X(t), v - V.
+        self.frame = [0.0] * 7
+
+    def displacement(self, t: float) -> list:
+        v, o, since = self.frame[0:3], self.frame[3:6], self.frame[6]
+        return [o[a] + v[a] * (t - since) for a in range(3)]
+
+    def shift(self, dv: tuple) -> None:
+        t = float(self.steps)
+        o = self.displacement(t)
+        v = [self.frame[a] + dv[a] for a in range(3)]
+        self.frame = v + o + [t]
 
     def surface(self, t: float) -> list:
         z = self.amplitude * math.cos(self.omega * t)
         vz = -self.amplitude * self.omega * math.sin(self.omega * t)
+        d, v = self.displacement(t), self.frame[0:3]
         out = []
         for x, y in self.rest:
-            out += [x, y, z, 0.0, 0.0, vz]
+            out += [x - d[0], y - d[1], z - d[2], -v[0], -v[1], vz - v[2]]
         return out
 
     def mesh(self) -> bytes:
@@ -98,7 +120,7 @@ class RigidPlate:
             for i in range(self.nx - 1):
                 a = j * self.nx + i
                 tris += [a, a + 1, a + self.nx + 1, a, a + self.nx + 1, a + self.nx]
-        state = self.surface(0.0)
+        state = self.surface(0.0)  # the frame is the lab frame at set-up
         return struct.pack(f"<{len(tris)}I", *tris) + struct.pack(f"<{len(state)}d", *state)
 
     def triangle_count(self) -> int:
@@ -188,17 +210,21 @@ def serve() -> None:
                     reply.diagnostics[3] = -fz
                     reply.diagnostics[4] = surface[2]
                     plate.steps += 1
+                elif head.kind == KIND_SHIFT_FRAME and state == "ready":
+                    if len(body) != 24:
+                        raise Failure(STATUS_MALFORMED, "a frame shift is 3 doubles")
+                    plate.shift(struct.unpack("<3d", body))
                 elif head.kind == KIND_GET_STATE and state == "ready":
-                    blob = struct.pack("<Q", plate.steps)
+                    blob = struct.pack("<Q7d", plate.steps, *plate.frame)
                     payload = blob[head.offset :]
                     reply.offset = head.offset
                     reply.total_len = len(blob)
                 elif head.kind == KIND_SET_STATE and state == "ready":
                     state_in = (b"" if head.offset == 0 else state_in) + body
                     if len(state_in) == head.total_len:
-                        if head.total_len != 8:
-                            raise Failure(STATUS_STATE, "the rigid plate's state is 8 bytes")
-                        (plate.steps,) = struct.unpack("<Q", state_in)
+                        if head.total_len != 64:
+                            raise Failure(STATUS_STATE, "the rigid plate's state is 64 bytes")
+                        plate.steps, *plate.frame = struct.unpack("<Q7d", state_in)
                 elif head.kind == KIND_TERMINATE and state != "terminated":
                     state = "terminated"
                 else:

@@ -8,6 +8,7 @@ pub mod outdir;
 pub mod summary;
 pub mod timeseries;
 
+use crate::master::GridFrame;
 use crate::swimmer::{Row, SurfaceGeometry};
 use serde::{Deserialize, Serialize};
 use shared::slave::{StepOutput, SurfaceMesh};
@@ -68,10 +69,11 @@ impl Recorder {
         surface: &[f64],
         fluid: &StepOutput,
         solid: &StepOutput,
+        frame: &GridFrame,
     ) {
         self.rows.push(
             self.geometry
-                .sample(steps_done, self.period, surface, fluid, solid),
+                .sample(steps_done, self.period, surface, fluid, solid, frame),
         );
         if steps_done.is_multiple_of(self.output_interval) {
             self.push_frame(steps_done, surface);

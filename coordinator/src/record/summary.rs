@@ -4,12 +4,13 @@
 //! over A0, mean force over F0, the phase lag of the trailing-edge deflection behind the
 //! leading edge, the Strouhal numbers and the driving-force amplitude; plus their mean over
 //! the steady periods (from the first period after which U changes by less than 1 % per
-//! period).
+//! period, or the last `coordinator.steady_periods`).
 //!
 //! Scales (METHOD.md §1): U0 = L / τ, P0 = ½ ρ U0³ w L, F0 = ½ ρ U0² w L, ρ = 1.
 
 use super::Recorder;
 use crate::master::Timing;
+use crate::settings::CoordinatorSpec;
 use crate::swimmer::col;
 use serde::Serialize;
 use shared::Spec;
@@ -56,6 +57,10 @@ pub struct PeriodMeasures {
     /// Mean moment over F0 L.
     #[serde(rename = "mean_moment_over_F0L")]
     pub mean_moment_over_f0l: [f64; 3],
+    /// Mean velocity V_x of the grid frame relative to the lab frame over U0 (0 unless the
+    /// coordinator follows the swimmer; then ≈ −U/U0 plus the far field's drift).
+    #[serde(rename = "frame_velocity_over_U0")]
+    pub frame_velocity_over_u0: f64,
 }
 
 /// Phase θ of a signal x(t) ≈ X cos(ωt − θ) sampled at `t`, from its first Fourier
@@ -139,6 +144,7 @@ pub fn per_period(rec: &Recorder, spec: &Spec) -> Vec<PeriodMeasures> {
             relative_angle: (omega * a0 / u).atan(),
             mean_moment: [0, 1, 2].map(|c| mean(col::MOMENT_X + c)),
             mean_moment_over_f0l: [0, 1, 2].map(|c| mean(col::MOMENT_X + c) / (f0 * l)),
+            frame_velocity_over_u0: mean(col::FRAME_VX) / u0,
         });
     }
     out
@@ -161,9 +167,20 @@ pub fn first_steady(periods: &[PeriodMeasures], held: bool) -> Option<usize> {
     (1..periods.len()).find(|&start| (start..periods.len()).all(changes_little))
 }
 
+/// The first period of the steady window: the last `last` periods if given (all of them if
+/// fewer were simulated), else [`first_steady`].
+pub fn steady_window(periods: &[PeriodMeasures], held: bool, last: Option<u32>) -> Option<usize> {
+    match last {
+        Some(n) if !periods.is_empty() => Some(periods.len().saturating_sub(n as usize)),
+        Some(_) => None,
+        None => first_steady(periods, held),
+    }
+}
+
 /// The summary document.
 pub fn build(
     spec: &Spec,
+    settings: &CoordinatorSpec,
     rec: &Recorder,
     timing: &Timing,
     wall_s: f64,
@@ -172,11 +189,20 @@ pub fn build(
 ) -> serde_json::Value {
     let periods = per_period(rec, spec);
     let held = spec.actuation.leading_edge == shared::spec::LeadingEdge::Held;
-    let steady = first_steady(&periods, held).map(|first| {
+    let window = match settings.steady_periods {
+        Some(n) => format!("the last {n} periods (coordinator.steady_periods)"),
+        None if held => {
+            "from the first period after which the trailing-edge amplitude changes < 1 % per period"
+                .into()
+        }
+        None => "from the first period after which U changes < 1 % per period".into(),
+    };
+    let steady = steady_window(&periods, held, settings.steady_periods).map(|first| {
         let s = &periods[first..];
         let n = s.len() as f64;
         let m = |f: &dyn Fn(&PeriodMeasures) -> f64| s.iter().map(f).sum::<f64>() / n;
         serde_json::json!({
+            "window": window,
             "first_period": first,
             "periods": s.len(),
             "U_over_U0": m(&|p| p.u_over_u0),
@@ -197,6 +223,7 @@ pub fn build(
             "relative_angle": m(&|p| p.relative_angle),
             "mean_moment": ([0, 1, 2].map(|c| m(&|p| p.mean_moment[c]))),
             "mean_moment_over_F0L": ([0, 1, 2].map(|c| m(&|p| p.mean_moment_over_f0l[c]))),
+            "frame_velocity_over_U0": m(&|p| p.frame_velocity_over_u0),
         })
     });
     let last = rec.rows.last().map(|r| r.values.to_vec());
@@ -204,6 +231,8 @@ pub fn build(
     serde_json::json!({
         "code_version": concat!("flexswim coordinator ", env!("CARGO_PKG_VERSION")),
         "spec": spec,
+        "coordinator": settings,
+        "follows_swimmer": settings.follows(spec),
         "transport": transport,
         "slaves": slaves,
         "steps": rec.rows.len(),
@@ -289,6 +318,11 @@ mod tests {
         // The first period starts from its own first sample, one step short of a period.
         assert!((periods[0].u_over_u0 - u / u0 * 39.0 / 40.0).abs() < 1e-12);
         assert_eq!(first_steady(&periods, false), Some(2));
+        assert_eq!(steady_window(&periods, false, None), Some(2));
+        assert_eq!(steady_window(&periods, false, Some(1)), Some(2));
+        assert_eq!(steady_window(&periods, false, Some(3)), Some(0));
+        assert_eq!(steady_window(&periods, false, Some(9)), Some(0));
+        assert_eq!(steady_window(&[], false, Some(2)), None);
     }
 
     #[test]

@@ -23,6 +23,8 @@ pub struct TestFluid {
 struct DragState {
     momentum: [f64; 3],
     steps: u64,
+    /// Σ dv of the frame shifts: the free stream is `free_stream − frame` in the grid frame.
+    frame: [f64; 3],
 }
 
 impl TestFluid {
@@ -36,6 +38,7 @@ impl TestFluid {
             state: DragState {
                 momentum: [0.0; 3],
                 steps: 0,
+                frame: [0.0; 3],
             },
             delay,
         }
@@ -70,11 +73,12 @@ impl Slave for TestFluid {
         if !self.delay.is_zero() {
             std::thread::sleep(self.delay);
         }
+        let stream: [f64; 3] = [0, 1, 2].map(|c| self.free_stream[c] - self.state.frame[c]);
         let mut max_speed: f64 = 0.0;
         for node in 0..n {
             let mut speed2 = 0.0;
-            for c in 0..3 {
-                let rel = input.data[6 * node + 3 + c] - self.free_stream[c];
+            for (c, s) in stream.iter().enumerate() {
+                let rel = input.data[6 * node + 3 + c] - s;
                 let f = -self.drag * rel;
                 output.data[3 * node + c] = f;
                 self.state.momentum[c] -= f;
@@ -88,7 +92,7 @@ impl Slave for TestFluid {
         output.diagnostics[diag::FLUID_MOMENTUM_X..diag::FLUID_MOMENTUM_X + 3]
             .copy_from_slice(&self.state.momentum);
         output.diagnostics[diag::FLUID_FAR_FIELD_X..diag::FLUID_FAR_FIELD_X + 3]
-            .copy_from_slice(&self.free_stream);
+            .copy_from_slice(&stream);
         output.diagnostics[diag::FLUID_MAX_MACH] = max_speed * 3f64.sqrt();
         Ok(())
     }
@@ -107,6 +111,15 @@ impl Slave for TestFluid {
     }
 
     fn terminate(&mut self) -> Result<(), SlaveError> {
+        Ok(())
+    }
+
+    /// The free stream is seen at u∞ − V in a frame moving at V; the booked momentum is the
+    /// reaction impulse only and does not change.
+    fn shift_frame(&mut self, _steps_done: u64, dv: [f64; 3]) -> Result<(), SlaveError> {
+        for (f, d) in self.state.frame.iter_mut().zip(dv) {
+            *f += d;
+        }
         Ok(())
     }
 }

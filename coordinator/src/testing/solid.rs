@@ -3,7 +3,9 @@
 
 use serde::{Deserialize, Serialize};
 use shared::protocol::diag;
-use shared::slave::{Role, SetUpReply, Slave, SlaveError, StepInput, StepOutput, SurfaceMesh};
+use shared::slave::{
+    MovingFrame, Role, SetUpReply, Slave, SlaveError, StepInput, StepOutput, SurfaceMesh,
+};
 use shared::Spec;
 use std::time::Duration;
 
@@ -29,6 +31,8 @@ struct NetState {
     positions: Vec<f64>,
     velocities: Vec<f64>,
     steps: u64,
+    /// The grid frame: the leading edge is prescribed in the lab frame.
+    frame: MovingFrame,
 }
 
 impl TestSolid {
@@ -89,6 +93,7 @@ impl TestSolid {
                 positions,
                 velocities,
                 steps: 0,
+                frame: MovingFrame::default(),
             },
             delay,
         })
@@ -176,10 +181,16 @@ impl Slave for TestSolid {
                         drive[c] -= (springs[3 * node + c] + input.data[3 * node + c]) * dt;
                     }
                     power -= (springs[3 * node + 2] + input.data[3 * node + 2]) * vz * dt;
-                    st.positions[3 * node] = self.rest[3 * node];
-                    st.positions[3 * node + 1] = self.rest[3 * node + 1];
-                    st.positions[3 * node + 2] = self.amplitude * (self.omega * t).cos();
-                    st.velocities[3 * node..3 * node + 3].copy_from_slice(&[0.0, 0.0, vz]);
+                    let x = st.frame.displacement(t);
+                    let v = st.frame.velocity;
+                    st.positions[3 * node] = self.rest[3 * node] - x[0];
+                    st.positions[3 * node + 1] = self.rest[3 * node + 1] - x[1];
+                    st.positions[3 * node + 2] = self.amplitude * (self.omega * t).cos() - x[2];
+                    st.velocities[3 * node..3 * node + 3].copy_from_slice(&[
+                        -v[0],
+                        -v[1],
+                        vz - v[2],
+                    ]);
                     continue;
                 }
                 for c in 0..3 {
@@ -240,6 +251,18 @@ impl Slave for TestSolid {
     }
 
     fn terminate(&mut self) -> Result<(), SlaveError> {
+        Ok(())
+    }
+
+    /// Free nodes: v − dv. The leading edge keeps its lab-frame motion (see [`MovingFrame`]).
+    fn shift_frame(&mut self, _steps_done: u64, dv: [f64; 3]) -> Result<(), SlaveError> {
+        let t = self.state.steps as f64;
+        self.state.frame.shift(t, dv);
+        for v in self.state.velocities.chunks_exact_mut(3) {
+            for (c, d) in v.iter_mut().zip(dv) {
+                *c -= d;
+            }
+        }
         Ok(())
     }
 }

@@ -21,6 +21,7 @@ enum Call {
     },
     GetState,
     SetState(Vec<u8>),
+    ShiftFrame(u64, [f64; 3]),
     Terminate,
 }
 
@@ -141,6 +142,7 @@ fn serve<S: Slave>(
             }
             Call::GetState => (Answer::State(slave.get_state()), false),
             Call::SetState(bytes) => (Answer::Done(slave.set_state(&bytes)), false),
+            Call::ShiftFrame(steps, dv) => (Answer::Done(slave.shift_frame(steps, dv)), false),
             Call::Terminate => (Answer::Done(slave.terminate()), true),
         };
         if answers.send((answer, started.elapsed())).is_err() || last {
@@ -194,6 +196,13 @@ impl Slave for ThreadSlave {
 
     fn set_state(&mut self, state: &[u8]) -> Result<(), SlaveError> {
         match self.send(Call::SetState(state.to_vec()))? {
+            Answer::Done(r) => r,
+            _ => Err(self.confused()),
+        }
+    }
+
+    fn shift_frame(&mut self, steps_done: u64, dv: [f64; 3]) -> Result<(), SlaveError> {
+        match self.send(Call::ShiftFrame(steps_done, dv))? {
             Answer::Done(r) => r,
             _ => Err(self.confused()),
         }

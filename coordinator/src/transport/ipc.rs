@@ -413,6 +413,14 @@ impl Slave for IpcSlave {
         }
     }
 
+    fn shift_frame(&mut self, steps_done: u64, dv: [f64; 3]) -> Result<(), SlaveError> {
+        let mut header = self.header(MessageKind::ShiftFrame);
+        header.step = steps_done;
+        let mut payload = self.take_request_buffer();
+        encode_f64s(&dv, &mut payload);
+        self.call(header, payload).map(|_| ())
+    }
+
     fn terminate(&mut self) -> Result<(), SlaveError> {
         let header = self.header(MessageKind::Terminate);
         let payload = self.take_request_buffer();

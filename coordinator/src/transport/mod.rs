@@ -71,6 +71,13 @@ impl<S: Slave> Slave for Direct<S> {
     fn terminate(&mut self) -> Result<(), shared::slave::SlaveError> {
         self.timed(|s| s.terminate())
     }
+    fn shift_frame(
+        &mut self,
+        steps_done: u64,
+        dv: [f64; 3],
+    ) -> Result<(), shared::slave::SlaveError> {
+        self.timed(|s| s.shift_frame(steps_done, dv))
+    }
 }
 
 impl<S: Slave> SlaveLink for Direct<S> {

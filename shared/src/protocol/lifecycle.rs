@@ -10,7 +10,7 @@ pub enum LifecycleState {
     Started,
     /// Model built from the spec: `SetUp` next.
     Instantiated,
-    /// Mesh exchanged: `DoStep`, `GetState`, `SetState`, `Terminate`.
+    /// Mesh exchanged: `DoStep`, `GetState`, `SetState`, `ShiftFrame`, `Terminate`.
     Ready,
     /// Released; nothing more is answered.
     Terminated,
@@ -34,7 +34,7 @@ impl LifecycleState {
         match (self, kind) {
             (Started, K::Instantiate) => Ok(Instantiated),
             (Instantiated, K::SetUp) => Ok(Ready),
-            (Ready, K::DoStep | K::GetState | K::SetState) => Ok(Ready),
+            (Ready, K::DoStep | K::GetState | K::SetState | K::ShiftFrame) => Ok(Ready),
             (Started | Instantiated | Ready, K::Terminate) => Ok(Terminated),
             (state, kind) => Err(LifecycleError { kind, state }),
         }
@@ -52,7 +52,9 @@ mod tests {
         let s = s.after(MessageKind::Instantiate).unwrap();
         assert!(s.after(MessageKind::Instantiate).is_err());
         assert!(s.after(MessageKind::GetState).is_err());
+        assert!(s.after(MessageKind::ShiftFrame).is_err());
         let s = s.after(MessageKind::SetUp).unwrap();
+        assert_eq!(s.after(MessageKind::ShiftFrame), Ok(LifecycleState::Ready));
         assert_eq!(s.after(MessageKind::DoStep), Ok(LifecycleState::Ready));
         assert!(s.after(MessageKind::SetUp).is_err());
         let s = s.after(MessageKind::Terminate).unwrap();

@@ -10,7 +10,7 @@ use iceoryx2::prelude::ZeroCopySend;
 
 /// Version of this protocol. Bumped on any change of a layout, kind or meaning; a peer whose
 /// version differs is refused at instantiation.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 
 /// Number of `f64` diagnostic slots in a [`ResponseHeader`]; see [`diag`] for their meaning.
 pub const DIAGNOSTIC_SLOTS: usize = 16;
@@ -50,6 +50,10 @@ pub enum MessageKind {
     SetState = 5,
     /// Release everything; the slave exits after answering.
     Terminate = 6,
+    /// Change the frame of reference by dv (payload: 3 `f64`, fine lattice units per step)
+    /// between two steps: every velocity the slave holds becomes v − dv, positions unchanged
+    /// (a Galilean change of frame, docs/PROTOCOL.md §4.4). Version 2.
+    ShiftFrame = 7,
 }
 
 impl MessageKind {
@@ -62,6 +66,7 @@ impl MessageKind {
             4 => MessageKind::GetState,
             5 => MessageKind::SetState,
             6 => MessageKind::Terminate,
+            7 => MessageKind::ShiftFrame,
             _ => return None,
         })
     }
@@ -113,7 +118,8 @@ pub struct RequestHeader {
     pub protocol_version: u32,
     /// A [`MessageKind`].
     pub kind: u32,
-    /// Index of the fluid step this `DoStep` computes (0-based); otherwise 0.
+    /// Index of the fluid step this `DoStep` computes (0-based); `ShiftFrame`: steps done
+    /// (the index of the next step); otherwise 0.
     pub step: u64,
     /// Fluid time t = step (in fluid steps) at the start of the step.
     pub time: f64,
@@ -176,11 +182,11 @@ mod tests {
 
     #[test]
     fn kinds_round_trip() {
-        for k in 1..=6 {
+        for k in 1..=7 {
             assert_eq!(MessageKind::from_u32(k).unwrap() as u32, k);
         }
         assert!(MessageKind::from_u32(0).is_none());
-        assert!(MessageKind::from_u32(7).is_none());
+        assert!(MessageKind::from_u32(8).is_none());
         for s in 0..=6 {
             assert_eq!(Status::from_u32(s) as u32, s);
         }

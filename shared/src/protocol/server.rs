@@ -247,6 +247,7 @@ where
             MessageKind::GetState => self.get_state(header, &mut reply.header, out),
             MessageKind::SetState => self.set_state(header, body),
             MessageKind::Terminate => self.slave.as_mut().map_or(Ok(()), |s| s.terminate()),
+            MessageKind::ShiftFrame => self.shift_frame(header, body),
         };
         match result {
             Ok(()) => {
@@ -349,6 +350,12 @@ where
         self.input = input;
         self.output = output;
         result
+    }
+
+    fn shift_frame(&mut self, header: &RequestHeader, body: &[u8]) -> Result<(), SlaveError> {
+        let mut dv = [0.0; 3];
+        decode_f64s("frame shift", body, &mut dv).map_err(|e| SlaveError::Remote(e.to_string()))?;
+        self.slave().shift_frame(header.step, dv)
     }
 
     fn get_state(
