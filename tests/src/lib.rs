@@ -1,5 +1,6 @@
 //! Cross-crate and multi-process system tests live in `tests/tests/`; this library only
-//! holds helpers they share (locating the built binaries, unique run ids, process queries).
+//! holds helpers they share (running the built binaries, unique run ids, process queries,
+//! comparing run directories).
 //!
 //! Binaries of this crate, used by the tests:
 //! - `flexswim-test-slave`: a TEST DOUBLE slave executable (the models of
@@ -9,7 +10,64 @@
 //!   `coordinator::cli::main_with_args`) built in this crate, so tests find it next to the
 //!   test-double slave whatever `cargo test` selection built them.
 
-use std::process::Command;
+use std::path::Path;
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+/// Runs `program` with `args` (stdin closed) to the end and returns what it printed.
+pub fn run_to_end(program: &str, args: &[String]) -> Output {
+    Command::new(program)
+        .args(args)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap_or_else(|e| panic!("{program} does not start: {e}"))
+}
+
+/// Starts `program` with `args` in the background, stderr piped, stdout discarded.
+pub fn spawn_quiet(program: &str, args: &[String]) -> Child {
+    Command::new(program)
+        .args(args)
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap_or_else(|e| panic!("{program} does not start: {e}"))
+}
+
+/// The process's stderr as text.
+pub fn stderr_of(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The bytes of `path`; panics naming the file.
+pub fn read(path: &Path) -> Vec<u8> {
+    std::fs::read(path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// Waits up to `limit` for `cond`, checking every 20 ms; the last check decides.
+pub fn wait_until(limit: Duration, mut cond: impl FnMut() -> bool) -> bool {
+    let until = Instant::now() + limit;
+    while Instant::now() < until {
+        if cond() {
+            return true;
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    cond()
+}
+
+/// Asserts that the run directories `a` and `b` hold byte-identical `timeseries.csv` and
+/// `recording.mcap`.
+pub fn assert_same_results(a: &Path, b: &Path) {
+    for f in ["timeseries.csv", "recording.mcap"] {
+        assert!(
+            read(&a.join(f)) == read(&b.join(f)),
+            "{f} differs between {} and {}",
+            a.display(),
+            b.display()
+        );
+    }
+}
 
 /// Process ids whose full command line matches `pattern` (as `pgrep -f`).
 pub fn pgrep(pattern: &str) -> Vec<u32> {

@@ -12,9 +12,12 @@
 //! budget; the full-size hovering case is `#[ignore]`d with its command in docs/STUDIES.md.
 
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
-use std::time::{Duration, Instant};
-use system_tests::{pgrep, send_signal, unique_run_id};
+use std::process::Output;
+use std::time::Duration;
+use system_tests::{
+    assert_same_results, pgrep, read, run_to_end, send_signal, spawn_quiet, stderr_of,
+    unique_run_id, wait_until,
+};
 
 const COORDINATOR: &str = env!("CARGO_BIN_EXE_coordinator-under-test");
 const SOLID: &str = env!("CARGO_BIN_EXE_flexswim-solid");
@@ -64,21 +67,7 @@ fn with_processes(mut a: Vec<String>, run_id: &str, solid: &str) -> Vec<String> 
 }
 
 fn coordinator(args: &[String]) -> Output {
-    Command::new(COORDINATOR)
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("the coordinator starts")
-}
-
-fn spawn(args: &[String]) -> Child {
-    Command::new(COORDINATOR)
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the coordinator starts")
+    run_to_end(COORDINATOR, args)
 }
 
 fn ok(o: &Output, what: &str) {
@@ -86,39 +75,13 @@ fn ok(o: &Output, what: &str) {
         o.status.success(),
         "{what} failed ({:?}): {}",
         o.status,
-        String::from_utf8_lossy(&o.stderr)
+        stderr_of(o)
     );
-}
-
-fn read(p: PathBuf) -> Vec<u8> {
-    std::fs::read(&p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-}
-
-fn wait_until(limit: Duration, mut cond: impl FnMut() -> bool) -> bool {
-    let until = Instant::now() + limit;
-    while Instant::now() < until {
-        if cond() {
-            return true;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    cond()
-}
-
-fn assert_same(a: &Path, b: &Path) {
-    for f in ["timeseries.csv", "recording.mcap"] {
-        assert!(
-            read(a.join(f)) == read(b.join(f)),
-            "{f} differs between {} and {}",
-            a.display(),
-            b.display()
-        );
-    }
 }
 
 /// Columns of `timeseries.csv` by name.
 fn columns(dir: &Path) -> std::collections::HashMap<String, Vec<f64>> {
-    let text = String::from_utf8(read(dir.join("timeseries.csv"))).unwrap();
+    let text = String::from_utf8(read(&dir.join("timeseries.csv"))).unwrap();
     let mut lines = text.lines();
     let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
     let mut cols: std::collections::HashMap<String, Vec<f64>> =
@@ -148,7 +111,7 @@ fn real_solvers_over_iceoryx2_equal_in_process() {
     let mut a = run_args(&threads, SMALL, &extra);
     a.push("--in-process".into());
     ok(&coordinator(&a), "in-process run");
-    assert_same(&ipc, &threads);
+    assert_same_results(&ipc, &threads);
     let c = columns(&ipc);
     assert_eq!(c["time"].len(), 500);
     assert!(
@@ -179,7 +142,7 @@ fn real_resume_after_sigkill_equals_uninterrupted() {
     let id = unique_run_id("real-kill");
     let mut a = with_processes(run_args(&out, SMALL, &extra), &id, "");
     a.extend(["--checkpoint-every".into(), "0.25".into()]);
-    let mut child = spawn(&a);
+    let mut child = spawn_quiet(COORDINATOR, &a);
     let checkpoint = PathBuf::from(format!("{}.partial", out.display())).join("checkpoint.bin");
     assert!(
         wait_until(Duration::from_secs(60), || checkpoint.exists()),
@@ -199,7 +162,7 @@ fn real_resume_after_sigkill_equals_uninterrupted() {
         unique_run_id("real-continue"),
     ]);
     ok(&o, "resume");
-    assert_same(&reference, &out);
+    assert_same_results(&reference, &out);
 }
 
 /// Momentum balance of the coupled system over 1000 steps, float64, periodic box, no body
@@ -286,6 +249,15 @@ fn following_keeps_a_drifting_plate_in_the_fine_box() {
         "followed: largest centroid offset {worst:.2}, frame velocity {v:.4}, frame moved {lab:.1}"
     );
     assert!(worst < 6.0, "the centroid strayed {worst} units");
+    // The far field seen from the lab frame (grid-frame plane velocity + V) stays the free
+    // stream through every shift (measured: within 1.3e-5 of 0.025; the plate's forces are
+    // all that change the fluid's mean velocity).
+    let far_gap = c["far_field_x"]
+        .iter()
+        .zip(&c["frame_velocity_x"])
+        .map(|(u, v)| (u + v - 0.025).abs())
+        .fold(0.0, f64::max);
+    assert!(far_gap < 2.5e-4, "lab-frame far field off by {far_gap}");
     assert!(
         *v > 0.005 && *lab > 9.5,
         "frame velocity {v}, displacement {lab}"
@@ -312,7 +284,8 @@ fn following_leaves_the_swimming_speed_unchanged() {
         let mut a = run_args(&out, SMALL, &all);
         a.push("--in-process".into());
         ok(&coordinator(&a), name);
-        let s: serde_json::Value = serde_json::from_slice(&read(out.join("summary.json"))).unwrap();
+        let s: serde_json::Value =
+            serde_json::from_slice(&read(&out.join("summary.json"))).unwrap();
         s["per_period"]
             .as_array()
             .unwrap()

@@ -12,9 +12,12 @@
 
 use coordinator::transport::IpcSession;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Command, Output};
 use std::time::{Duration, Instant};
-use system_tests::{cpu_ticks, pgrep, send_signal, unique_run_id};
+use system_tests::{
+    assert_same_results, cpu_ticks, pgrep, read, run_to_end, send_signal, spawn_quiet, stderr_of,
+    unique_run_id, wait_until,
+};
 
 const COORDINATOR: &str = env!("CARGO_BIN_EXE_coordinator-under-test");
 const SLAVE: &str = env!("CARGO_BIN_EXE_flexswim-test-slave");
@@ -85,45 +88,15 @@ fn process_args(out: &Path, run_id: &str, case: &[&str], extra_slave: &str) -> V
 }
 
 fn coordinator(args: &[String]) -> Output {
-    Command::new(COORDINATOR)
-        .args(args)
-        .stdin(Stdio::null())
-        .output()
-        .expect("the coordinator starts")
+    run_to_end(COORDINATOR, args)
 }
 
 fn spawn_coordinator(args: &[String]) -> Child {
-    Command::new(COORDINATOR)
-        .args(args)
-        .stdin(Stdio::null())
-        .stdout(Stdio::null())
-        .stderr(Stdio::piped())
-        .spawn()
-        .expect("the coordinator starts")
-}
-
-fn stderr_of(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
+    spawn_quiet(COORDINATOR, args)
 }
 
 fn partial(out: &Path) -> PathBuf {
     PathBuf::from(format!("{}.partial", out.display()))
-}
-
-fn read(path: PathBuf) -> Vec<u8> {
-    std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-}
-
-/// Waits up to `limit` for `cond`, checking every 20 ms.
-fn wait_until(limit: Duration, mut cond: impl FnMut() -> bool) -> bool {
-    let until = Instant::now() + limit;
-    while Instant::now() < until {
-        if cond() {
-            return true;
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    cond()
 }
 
 /// Nothing of run `run_id` is left: no slave process, no iceoryx2 service.
@@ -136,25 +109,14 @@ fn assert_nothing_left(run_id: &str) {
     );
     // Another test's coordinator may be removing this run's dead-node resources at this very
     // moment (every session cleans dead nodes of any run at start), and a half-removed service
-    // reads as existing; so poll, as for the processes.
+    // reads as existing; so poll, as for the processes. 10 s, not 3: with the suite's other
+    // binaries loading both cores, a once-seen flake outlasted 3 s; a real leak never clears.
     assert!(
-        wait_until(Duration::from_secs(3), || !IpcSession::run_services_exist(
+        wait_until(Duration::from_secs(10), || !IpcSession::run_services_exist(
             run_id
         )),
         "iceoryx2 services of run {run_id} are left behind"
     );
-}
-
-fn assert_same_results(a: &Path, b: &Path) {
-    for f in ["timeseries.csv", "recording.mcap"] {
-        let (x, y) = (read(a.join(f)), read(b.join(f)));
-        assert!(
-            x == y,
-            "{f} differs between {} and {}",
-            a.display(),
-            b.display()
-        );
-    }
 }
 
 /// Runs `case` with test-double child processes into `out` and checks it succeeds.
@@ -187,10 +149,10 @@ fn in_process_and_iceoryx2_are_bitwise_identical() {
         stderr_of(&o)
     );
     assert_same_results(&ipc, &threads);
-    let csv = String::from_utf8(read(ipc.join("timeseries.csv"))).unwrap();
+    let csv = String::from_utf8(read(&ipc.join("timeseries.csv"))).unwrap();
     assert_eq!(csv.lines().count(), 1 + 80, "header + one line per step");
     let summary: serde_json::Value =
-        serde_json::from_slice(&read(ipc.join("summary.json"))).unwrap();
+        serde_json::from_slice(&read(&ipc.join("summary.json"))).unwrap();
     assert_eq!(summary["transport"], "iceoryx2");
     assert_eq!(summary["steps"], 80);
     assert_eq!(summary["per_period"].as_array().unwrap().len(), 2);
@@ -485,7 +447,7 @@ fn python_structural_model_plugs_in() {
     ]);
     let o = coordinator(&args);
     assert!(o.status.success(), "{}", stderr_of(&o));
-    let csv = String::from_utf8(read(out.join("timeseries.csv"))).unwrap();
+    let csv = String::from_utf8(read(&out.join("timeseries.csv"))).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
@@ -515,7 +477,7 @@ fn slave_output_directories_are_published() {
     let o = coordinator(&args);
     assert!(o.status.success(), "{}", stderr_of(&o));
     for role in ["fluid", "solid"] {
-        let text = String::from_utf8(read(out.join(role).join(format!("{role}.txt")))).unwrap();
+        let text = String::from_utf8(read(&out.join(role).join(format!("{role}.txt")))).unwrap();
         assert_eq!(text, "written by the test-double slave\n");
     }
     assert_nothing_left(&id);
