@@ -451,14 +451,20 @@ fn python_structural_model_plugs_in() {
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
-    let (le_z, te_z) = (col("le_z"), col("te_z"));
+    let (le_x, le_z, te_z, frame_x) = (col("le_x"), col("le_z"), col("te_z"), col("frame_x"));
+    let summary: serde_json::Value =
+        serde_json::from_slice(&read(&out.join("summary.json"))).unwrap();
+    let a0 = summary["spec"]["actuation"]["amplitude"].as_f64().unwrap();
     let mut n = 0;
     for line in lines {
         let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
-        // A0 = 5 (the default), τ = 40: the rigid plate's every node is at A0 cos(2π t/τ).
-        let expected = 5.0 * (2.0 * std::f64::consts::PI * v[0] / 40.0).cos();
+        // τ = 40: the rigid plate's every node is at A0 cos(2π t/τ) (A0 of the built-in case).
+        let expected = a0 * (2.0 * std::f64::consts::PI * v[0] / 40.0).cos();
         assert!((v[le_z] - expected).abs() < 1e-12, "{line}");
         assert!((v[te_z] - expected).abs() < 1e-12, "{line}");
+        // The frame follows (free leading edge): the plate stays at rest in the lab frame,
+        // grid x = lab x − X, so the leading edge is at −X in the grid.
+        assert!((v[le_x] + v[frame_x]).abs() < 1e-9, "{line}");
         n += 1;
     }
     assert_eq!(n, 80);
