@@ -282,6 +282,7 @@ fn drive<F: SlaveLink, S: SlaveLink>(
     let spec = &req.spec;
     let period = spec.actuation.period;
     let mesh = master.set_up()?.clone();
+    master.set_force_average(req.settings.force_average);
     let mut recorder = match &req.resume {
         Some(cp) => {
             if cp.recorder.triangles != mesh.triangles {

@@ -133,6 +133,7 @@ mod tests {
                     velocity: [-0.01, 0.0, 0.0],
                     displacement: [-3.5, 0.0, 0.0],
                 },
+                previous_forces: vec![0.25; 9],
             },
             recorder: Recorder::new(&mesh, 40.0, 5),
             timing: Timing::default(),

@@ -3,7 +3,8 @@
 //! 1. set-up: the solid defines the surface mesh and its substep count, which must equal the
 //!    spec's `run.substeps` (8 by default) or the solid is refused; the fluid receives the mesh;
 //! 2. each step n: the fluid takes the surface state S_n and returns nodal forces F_n;
-//! 3. the solid takes F_n, must report exactly `substeps` substeps, and returns S_{n+1};
+//! 3. the solid takes F_n (or ½ (F_n + F_{n−1}) with [`Master::set_force_average`]), must
+//!    report exactly `substeps` substeps, and returns S_{n+1};
 //! 4. between steps, on request ([`Master::shift_frame`]): both slaves and the surface state
 //!    the master holds move into a frame moving at +dv (velocities v − dv, positions kept), and
 //!    the master accumulates the frame's velocity V = Σ dv and displacement X = Σ V per step
@@ -100,6 +101,10 @@ pub struct Master<F: SlaveLink, S: SlaveLink> {
     surface: Vec<f64>,
     fluid_out: StepOutput,
     solid_out: StepOutput,
+    /// With force averaging: F_{n−1} and the forces handed to the solid.
+    average: bool,
+    previous: Vec<f64>,
+    to_solid: Vec<f64>,
     step: u64,
     timing: Timing,
     frame: GridFrame,
@@ -129,6 +134,8 @@ pub struct MasterState {
     pub solid: Vec<u8>,
     /// The grid frame.
     pub frame: GridFrame,
+    /// With force averaging: the nodal forces F_{step−1} (empty before the first step).
+    pub previous_forces: Vec<f64>,
 }
 
 impl<F: SlaveLink, S: SlaveLink> Master<F, S> {
@@ -142,6 +149,9 @@ impl<F: SlaveLink, S: SlaveLink> Master<F, S> {
             surface: Vec::new(),
             fluid_out: StepOutput::zeros(0),
             solid_out: StepOutput::zeros(0),
+            average: false,
+            previous: Vec::new(),
+            to_solid: Vec::new(),
             step: 0,
             timing: Timing::default(),
             frame: GridFrame::default(),
@@ -189,6 +199,7 @@ impl<F: SlaveLink, S: SlaveLink> Master<F, S> {
         self.surface = mesh.initial.clone();
         self.fluid_out = StepOutput::zeros(3 * n);
         self.solid_out = StepOutput::zeros(6 * n);
+        self.to_solid = vec![0.0; 3 * n];
         Ok(self.mesh.insert(mesh))
     }
 
@@ -216,12 +227,31 @@ impl<F: SlaveLink, S: SlaveLink> Master<F, S> {
         let fluid_done = Instant::now();
         self.timing
             .add(Role::Fluid, fluid_done - started, self.fluid.last_compute());
+        if self.average {
+            // ½ (F_n + F_{n−1}), F_{−1} = F_0: the exchange's odd–even mode has no weight.
+            if self.previous.len() != self.fluid_out.data.len() {
+                self.previous.clone_from(&self.fluid_out.data);
+            }
+            for ((s, f), p) in self
+                .to_solid
+                .iter_mut()
+                .zip(&self.fluid_out.data)
+                .zip(&mut self.previous)
+            {
+                *s = 0.5 * (f + *p);
+                *p = *f;
+            }
+        }
         self.solid
             .do_step(
                 StepInput {
                     step,
                     time,
-                    data: &self.fluid_out.data,
+                    data: if self.average {
+                        &self.to_solid
+                    } else {
+                        &self.fluid_out.data
+                    },
                 },
                 &mut self.solid_out,
             )
@@ -247,6 +277,14 @@ impl<F: SlaveLink, S: SlaveLink> Master<F, S> {
         self.step += 1;
         self.timing.steps += 1;
         Ok(())
+    }
+
+    /// Hands the solid ½ (F_n + F_{n−1}) instead of F_n (`coordinator.force_average`): a
+    /// two-step average of the nodal forces, which removes the odd–even (Nyquist) mode of the
+    /// explicit exchange that grows on light, lightly damped plates (docs/STUDIES.md) at the
+    /// cost of delaying the force by half a fluid step. The recorded forces stay F_n.
+    pub fn set_force_average(&mut self, on: bool) {
+        self.average = on;
     }
 
     /// Stage 4 of the module doc: the fluid, then the solid, then the surface the master
@@ -348,6 +386,7 @@ impl<F: SlaveLink, S: SlaveLink> Master<F, S> {
             fluid,
             solid,
             frame: self.frame,
+            previous_forces: self.previous.clone(),
         })
     }
 
@@ -384,6 +423,7 @@ impl<F: SlaveLink, S: SlaveLink> Master<F, S> {
         self.surface.copy_from_slice(&state.surface);
         self.step = state.step;
         self.frame = state.frame;
+        self.previous.clone_from(&state.previous_forces);
         Ok(())
     }
 
@@ -569,6 +609,86 @@ mod tests {
             bits(&a.fluid_output().diagnostics),
             bits(&b.fluid_output().diagnostics)
         );
+    }
+
+    /// A solid that keeps a copy of the forces it is handed.
+    struct Spy(TestSolid, std::rc::Rc<std::cell::RefCell<Vec<Vec<f64>>>>);
+
+    impl Slave for Spy {
+        fn role(&self) -> Role {
+            Role::Solid
+        }
+        fn set_up(&mut self, mesh: Option<&SurfaceMesh>) -> Result<SetUpReply, SlaveError> {
+            self.0.set_up(mesh)
+        }
+        fn do_step(
+            &mut self,
+            input: StepInput<'_>,
+            output: &mut StepOutput,
+        ) -> Result<(), SlaveError> {
+            self.1.borrow_mut().push(input.data.to_vec());
+            self.0.do_step(input, output)
+        }
+        fn get_state(&mut self) -> Result<Vec<u8>, SlaveError> {
+            self.0.get_state()
+        }
+        fn set_state(&mut self, state: &[u8]) -> Result<(), SlaveError> {
+            self.0.set_state(state)
+        }
+        fn terminate(&mut self) -> Result<(), SlaveError> {
+            self.0.terminate()
+        }
+    }
+
+    /// With force averaging the solid gets ½ (F_n + F_{n−1}) (F_0 at the first step) of the
+    /// fluid's forces, the recorded forces stay F_n, and a restored run continues bit for bit.
+    #[test]
+    fn force_average_hands_the_solid_the_two_step_mean() {
+        let spec = spec();
+        let seen = std::rc::Rc::new(std::cell::RefCell::new(Vec::new()));
+        let averaged = |seen: &std::rc::Rc<_>| {
+            let mut m = Master::new(
+                Direct::new(TestFluid::new(&spec, Duration::ZERO)),
+                Direct::new(Spy(
+                    TestSolid::new(&spec, None, Duration::ZERO).unwrap(),
+                    std::rc::Rc::clone(seen),
+                )),
+                8,
+            );
+            m.set_force_average(true);
+            m.set_up().unwrap();
+            m
+        };
+        let mut a = averaged(&seen);
+        let mut fluid = Vec::new();
+        for _ in 0..30 {
+            a.step().unwrap();
+            fluid.push(a.fluid_output().data.clone());
+        }
+        let seen_now = seen.borrow().clone();
+        assert_eq!(bits(&seen_now[0]), bits(&fluid[0]));
+        for n in 1..30 {
+            let mean: Vec<f64> = fluid[n]
+                .iter()
+                .zip(&fluid[n - 1])
+                .map(|(f, p)| 0.5 * (f + p))
+                .collect();
+            assert_eq!(bits(&seen_now[n]), bits(&mean), "step {n}");
+        }
+        assert!(
+            fluid[29] != fluid[28],
+            "the forces change from step to step"
+        );
+        let saved = a.save().unwrap();
+        for _ in 0..20 {
+            a.step().unwrap();
+        }
+        let mut b = averaged(&std::rc::Rc::new(std::cell::RefCell::new(Vec::new())));
+        b.restore(&saved).unwrap();
+        for _ in 0..20 {
+            b.step().unwrap();
+        }
+        assert_eq!(bits(a.surface()), bits(b.surface()));
     }
 
     #[test]

@@ -32,6 +32,10 @@ pub struct CoordinatorSpec {
     /// global frame; the fluid is sent it as its placement. Exclusive with
     /// `fluid.standalone.position`, the key coupled runs used before.
     pub plate_position: Option<[f64; 3]>,
+    /// Hand the solid the mean of the last two steps' nodal forces (see
+    /// [`crate::master::Master::set_force_average`]). Off by default: the coupling of
+    /// METHOD.md holds F_n.
+    pub force_average: bool,
 }
 
 impl Default for CoordinatorSpec {
@@ -41,6 +45,7 @@ impl Default for CoordinatorSpec {
             recentre_periods: 3.0,
             steady_periods: None,
             plate_position: None,
+            force_average: false,
         }
     }
 }

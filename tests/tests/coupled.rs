@@ -318,6 +318,52 @@ fn following_leaves_the_swimming_speed_unchanged() {
     }
 }
 
+/// The reduced Ch. 3 free swimmer (docs/STUDIES.md's `STUDY` grid, φ = 1.1, U∞ = 0.8 U0) on
+/// the finer plate lattice Δs = 1.5 with the default dashpot 0.01 of critical.
+const LIGHTLY_DAMPED: &[&str] = &[
+    "swimmer.length=16.0",
+    "swimmer.node_spacing=1.5",
+    "swimmer.dashpot=0.01",
+    "actuation.period=640.0",
+    "actuation.amplitude=1.6",
+    "fluid.viscosity=0.0010053096491487338",
+    "fluid.coarse_cells=[112, 48, 64]",
+    "fluid.fine_cells=[64, 28, 40]",
+    "fluid.fine_offset=[40.0, 34.0, 44.0]",
+    "coordinator.plate_position=[56.0, 48.0, 64.0]",
+    "fluid.free_stream=[0.02, 0.0, 0.0]",
+    "run.output_interval=50",
+];
+
+/// `coordinator.force_average`: the lightly damped plate whose explicit coupling grows an
+/// odd–even force oscillation until the fluid's Mach check stops the run (at step 849) runs
+/// through 900 steps when the solid is handed the two-step mean of the nodal forces.
+#[test]
+fn force_average_stabilises_the_lightly_damped_plate() {
+    let dir = tempfile::tempdir().unwrap();
+    let periods = "run.periods=1.40625"; // 900 steps
+    let plain = dir.path().join("plain");
+    let mut a = run_args(&plain, LIGHTLY_DAMPED, &[periods]);
+    a.push("--in-process".into());
+    let o = coordinator(&a);
+    let err = stderr_of(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("Mach"), "{err}");
+    let averaged = dir.path().join("averaged");
+    let mut a = run_args(
+        &averaged,
+        LIGHTLY_DAMPED,
+        &[periods, "coordinator.force_average=true"],
+    );
+    a.push("--in-process".into());
+    ok(&coordinator(&a), "averaged run");
+    let c = columns(&averaged);
+    assert_eq!(c["time"].len(), 900);
+    let mach = c["max_mach"].iter().fold(0.0, |m: f64, v| m.max(*v));
+    eprintln!("averaged: largest Mach {mach:.3}");
+    assert!(mach < 0.2, "largest Mach {mach}");
+}
+
 /// Runs the hovering case `h` with the rigid plate as `solid slave --model rigid` and
 /// returns the mean (C_L, C_D) over t/T = 1–4 with the references' means.
 fn hovering_means(h: &system_tests::hovering::Hovering, name: &str) -> [[f64; 2]; 3] {
