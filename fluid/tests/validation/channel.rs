@@ -1,6 +1,7 @@
 //! Flows between two triangulated plates spanning a periodic box off-lattice (wall fractions
 //! q = 0.3 / 0.7): body-force Poiseuille flow (L2 < 1 % at width 20, second order), Couette flow
-//! with one plate sliding in its plane (linear within 1 %), and float32 ≡ float64 to 1e-4.
+//! with one plate sliding in its plane (linear within 1 %), and float32 ≡ float64 to 1e-4; and
+//! Poiseuille flow between plates lying exactly on node planes (q = 0 / 1, L2 < 1 %).
 
 use fluid::real::Real;
 use fluid::solver::SurfaceSolver;
@@ -8,6 +9,8 @@ use fluid::surface::mesh;
 
 /// Lower plate height (fraction 0.3 off the lattice) and the gap below it.
 const Z_LOW: f64 = 3.3;
+/// Lower plate height on a node plane (nodes sit at whole numbers here).
+const Z_ON_NODES: f64 = 3.0;
 
 struct Channel {
     /// Node heights inside the channel and their velocities u_x.
@@ -15,14 +18,14 @@ struct Channel {
     u: Vec<f64>,
 }
 
-/// Runs the two-plate channel of width `h` to steady state. `force` drives Poiseuille flow,
-/// `wall_speed` moves the upper plate in x (Couette).
-fn run_channel<T: Real>(h: f64, nu: f64, force: f64, wall_speed: f64) -> Channel {
+/// Runs the two-plate channel of width `h`, lower plate at `z_low`, to steady state. `force`
+/// drives Poiseuille flow, `wall_speed` moves the upper plate in x (Couette).
+fn run_channel<T: Real>(z_low: f64, h: f64, nu: f64, force: f64, wall_speed: f64) -> Channel {
     let (nx, ny) = (2usize, 2usize);
     let nz = (h + 8.0) as usize;
-    let z_high = Z_LOW + h;
+    let z_high = z_low + h;
     let (mut verts, mut tris) = mesh::rectangle(
-        [0.0, 0.0, Z_LOW],
+        [0.0, 0.0, z_low],
         [nx as f64, 0.0, 0.0],
         [0.0, ny as f64, 0.0],
         2,
@@ -87,7 +90,7 @@ fn run_channel<T: Real>(h: f64, nu: f64, force: f64, wall_speed: f64) -> Channel
     };
     for (z, u) in last.iter().enumerate() {
         let zf = z as f64;
-        if zf > Z_LOW && zf < z_high {
+        if zf > z_low && zf < z_high {
             out.z.push(zf);
             out.u.push(*u);
         }
@@ -106,18 +109,18 @@ fn l2(c: &Channel, exact: impl Fn(f64) -> f64) -> f64 {
     (num / den).sqrt()
 }
 
-/// Poiseuille error at width `h` for u_max = 0.01 (Ma ≈ 0.017).
-fn poiseuille_error(h: f64) -> f64 {
+/// Poiseuille error at width `h`, lower wall at `z_low`, for u_max = 0.01 (Ma ≈ 0.017).
+fn poiseuille_error(z_low: f64, h: f64) -> f64 {
     let nu = 0.1;
     let force = 8.0 * nu * 0.01 / (h * h);
-    let c = run_channel::<f64>(h, nu, force, 0.0);
-    l2(&c, |z| force / (2.0 * nu) * (z - Z_LOW) * (Z_LOW + h - z))
+    let c = run_channel::<f64>(z_low, h, nu, force, 0.0);
+    l2(&c, |z| force / (2.0 * nu) * (z - z_low) * (z_low + h - z))
 }
 
 #[test]
 fn poiseuille_between_off_lattice_plates_is_second_order() {
-    let e20 = poiseuille_error(20.0);
-    let e40 = poiseuille_error(40.0);
+    let e20 = poiseuille_error(Z_LOW, 20.0);
+    let e40 = poiseuille_error(Z_LOW, 40.0);
     println!(
         "Poiseuille L2 error: width 20 {:.4e}, width 40 {:.4e}, ratio {:.2}",
         e20,
@@ -128,10 +131,20 @@ fn poiseuille_between_off_lattice_plates_is_second_order() {
     assert!(e20 / e40 >= 3.0, "ratio {}", e20 / e40);
 }
 
+/// Both plates exactly on node planes: the nodes on a plate belong to the side its normal (+z)
+/// points to, so the lower plate's nodes are channel nodes at the wall and the upper plate's are
+/// outside (docs/method.md, "Nodes lying on the surface"). Before that rule such plates leaked.
+#[test]
+fn poiseuille_between_plates_on_node_planes() {
+    let e = poiseuille_error(Z_ON_NODES, 20.0);
+    println!("Poiseuille L2 error, plates on node planes, width 20: {e:.4e}");
+    assert!(e < 0.01, "L2 = {e}");
+}
+
 #[test]
 fn couette_with_sliding_plate_is_linear() {
     let (h, speed) = (20.0, 0.01);
-    let c = run_channel::<f64>(h, 0.1, 0.0, speed);
+    let c = run_channel::<f64>(Z_LOW, h, 0.1, 0.0, speed);
     let worst = c.z.iter().zip(&c.u).fold(0.0f64, |a, (z, u)| {
         a.max((u - speed * (z - Z_LOW) / h).abs())
     });
@@ -143,8 +156,8 @@ fn couette_with_sliding_plate_is_linear() {
 fn float32_matches_float64_on_the_channel() {
     let (h, nu) = (20.0, 0.1);
     let force = 8.0 * nu * 0.01 / (h * h);
-    let a = run_channel::<f64>(h, nu, force, 0.0);
-    let b = run_channel::<f32>(h, nu, force, 0.0);
+    let a = run_channel::<f64>(Z_LOW, h, nu, force, 0.0);
+    let b = run_channel::<f32>(Z_LOW, h, nu, force, 0.0);
     let num: f64 = a.u.iter().zip(&b.u).map(|(x, y)| (x - y).powi(2)).sum();
     let den: f64 = a.u.iter().map(|x| x * x).sum();
     let rel = (num / den).sqrt();
