@@ -26,6 +26,9 @@ use std::path::Path;
 /// built-in reference case sets them: T = 1, φ = 1.1 (seed Ch. 3).
 pub const DEFAULT_SPEC: &str = "[swimmer]\nmass_ratio = 1.0\nfrequency_ratio = 1.1\n";
 
+/// The `[coordinator]` section (coordinator/src/settings.rs): ignored by [`Spec`].
+pub const COORDINATOR_SECTION: &str = "coordinator";
+
 /// A complete, validated description of one case.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -67,6 +70,9 @@ impl Spec {
                     message: e.to_string().trim().to_string(),
                 })?;
         apply_overrides(&mut table, overrides)?;
+        // The coordinator's own section is read and validated by the coordinator alone, so
+        // one spec file serves `coordinator`, `fluid` and `solid` alike.
+        table.remove(COORDINATOR_SECTION);
         let spec: Spec =
             serde_path_to_error::deserialize(toml::Value::Table(table)).map_err(|e| {
                 SpecError::Shape {
@@ -115,6 +121,17 @@ mod tests {
             err.contains("t.toml") && err.contains("swimmer.lenght"),
             "{err}"
         );
+    }
+
+    #[test]
+    fn the_coordinator_section_is_left_to_the_coordinator() {
+        let text = format!("{DEFAULT_SPEC}\n[coordinator]\nfollow_swimmer = false\n");
+        let sets = ["coordinator.steady_periods=3".into(), "run.periods=2.0".into()];
+        let spec = Spec::from_toml_str(&text, "t.toml", &sets).unwrap();
+        assert_eq!(spec, Spec::from_overrides(&["run.periods=2.0".into()]).unwrap());
+        let typo = format!("{DEFAULT_SPEC}\n[coordinatr]\nx = 1\n");
+        let err = Spec::from_toml_str(&typo, "t.toml", &[]).unwrap_err();
+        assert!(err.to_string().contains("coordinatr"), "{err}");
     }
 
     #[test]
