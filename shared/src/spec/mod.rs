@@ -126,9 +126,15 @@ mod tests {
     #[test]
     fn the_coordinator_section_is_left_to_the_coordinator() {
         let text = format!("{DEFAULT_SPEC}\n[coordinator]\nfollow_swimmer = false\n");
-        let sets = ["coordinator.steady_periods=3".into(), "run.periods=2.0".into()];
+        let sets = [
+            "coordinator.steady_periods=3".into(),
+            "run.periods=2.0".into(),
+        ];
         let spec = Spec::from_toml_str(&text, "t.toml", &sets).unwrap();
-        assert_eq!(spec, Spec::from_overrides(&["run.periods=2.0".into()]).unwrap());
+        assert_eq!(
+            spec,
+            Spec::from_overrides(&["run.periods=2.0".into()]).unwrap()
+        );
         let typo = format!("{DEFAULT_SPEC}\n[coordinatr]\nx = 1\n");
         let err = Spec::from_toml_str(&typo, "t.toml", &[]).unwrap_err();
         assert!(err.to_string().contains("coordinatr"), "{err}");
