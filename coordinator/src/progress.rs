@@ -48,9 +48,19 @@ impl Progress {
     /// known yet.
     pub fn update(&mut self, done: u64, u_over_u0: f64, mlups: f64) {
         let periods = done as f64 / self.period;
+        // U/U0 is known from the first whole period on; show a dash, not NaN, before that.
+        let shown = |v: f64, digits: usize| {
+            if v.is_finite() {
+                format!("{v:.digits$}")
+            } else {
+                "–".to_string()
+            }
+        };
         let msg = format!(
-            "period {periods:.2}/{:.2}  U/U0 {u_over_u0:.4}  MLUPS {mlups:.1}",
-            self.total as f64 / self.period
+            "period {periods:.2}/{:.2}  U/U0 {}  MLUPS {}",
+            self.total as f64 / self.period,
+            shown(u_over_u0, 4),
+            shown(mlups, 1)
         );
         if let Some(bar) = &self.bar {
             bar.set_position(done);
