@@ -215,25 +215,7 @@ impl Slave for FluidSlave {
         let Some(solver) = self.solver.as_mut() else {
             return Err(SlaveError::BadSetUp("do_step before set_up".into()));
         };
-        if input.data.len() != 6 * n || output.data.len() != 3 * n {
-            return Err(SlaveError::Length {
-                what: if input.data.len() != 6 * n {
-                    "surface state"
-                } else {
-                    "nodal forces"
-                },
-                expected: if input.data.len() != 6 * n {
-                    6 * n
-                } else {
-                    3 * n
-                },
-                got: if input.data.len() != 6 * n {
-                    input.data.len()
-                } else {
-                    output.data.len()
-                },
-            });
-        }
+        Role::Fluid.check_step_lengths(n, &input, output)?;
         for ((p, v), s) in self
             .positions
             .iter_mut()

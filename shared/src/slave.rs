@@ -48,6 +48,35 @@ impl Role {
     }
 }
 
+impl Role {
+    /// Checks that a step's input and output hold `nodes` × this role's values per node
+    /// (input first), naming the array that is wrong.
+    pub fn check_step_lengths(
+        self,
+        nodes: usize,
+        input: &StepInput<'_>,
+        output: &StepOutput,
+    ) -> Result<(), SlaveError> {
+        let name = |per_node| match per_node {
+            3 => "nodal forces",
+            _ => "surface state",
+        };
+        for (per_node, got) in [
+            (self.input_per_node(), input.data.len()),
+            (self.output_per_node(), output.data.len()),
+        ] {
+            if got != per_node * nodes {
+                return Err(SlaveError::Length {
+                    what: name(per_node),
+                    expected: per_node * nodes,
+                    got,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
 impl std::fmt::Display for Role {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())

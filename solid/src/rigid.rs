@@ -327,20 +327,7 @@ impl Slave for RigidSlave {
 
     fn do_step(&mut self, input: StepInput<'_>, output: &mut StepOutput) -> Result<(), SlaveError> {
         let n = self.rest.len();
-        if input.data.len() != 3 * n {
-            return Err(SlaveError::Length {
-                what: "nodal forces",
-                expected: 3 * n,
-                got: input.data.len(),
-            });
-        }
-        if output.data.len() != 6 * n {
-            return Err(SlaveError::Length {
-                what: "surface state",
-                expected: 6 * n,
-                got: output.data.len(),
-            });
-        }
+        Role::Solid.check_step_lengths(n, &input, output)?;
         let expected = self.steps as f64;
         if (input.time - expected).abs() > 1e-6 * expected.max(1.0) {
             return Err(SlaveError::Numerical {
