@@ -81,28 +81,15 @@ fn sphere_cd(d: f64, re: f64, u: f64, coarse: [usize; 3], fine: [usize; 3], unti
     sum / count as f64 / (0.5 * u * u * PI * d * d / 4.0)
 }
 
-fn report(re: f64, cd: f64) {
-    let cgw = clift_grace_weber(re);
-    let jp = reference("johnson_patel_1999_sphere_cd.csv", re);
-    let mi = reference("mittal_et_al_2008_sphere_cd.csv", re);
-    println!(
-        "sphere Re = {re}: C_D = {cd:.4}; Clift–Grace–Weber {cgw:.4} ({:+.2} %), Johnson & Patel {:?}, Mittal et al. {:?}",
-        100.0 * (cd / cgw - 1.0),
-        jp.map(|v| format!("{v:.4} ({:+.2} %)", 100.0 * (cd / v - 1.0))),
-        mi.map(|v| format!("{v:.4} ({:+.2} %)", 100.0 * (cd / v - 1.0))),
-    );
-}
-
 #[test]
 fn sphere_small_re20_drag() {
     let cd = sphere_cd(8.0, 20.0, 0.04, [64, 48, 48], [32, 32, 32], 0.95);
     assert_within_5_percent(20.0, cd);
 }
 
+/// Prints C_D against every reference that covers `re` and asserts it is within 5 % of each.
 fn assert_within_5_percent(re: f64, cd: f64) {
-    let cgw = clift_grace_weber(re);
-    report(re, cd);
-    let mut refs = vec![("Clift–Grace–Weber", cgw)];
+    let mut refs = vec![("Clift–Grace–Weber", clift_grace_weber(re))];
     for (who, file) in [
         ("Johnson & Patel", "johnson_patel_1999_sphere_cd.csv"),
         ("Mittal et al.", "mittal_et_al_2008_sphere_cd.csv"),
@@ -111,6 +98,11 @@ fn assert_within_5_percent(re: f64, cd: f64) {
             refs.push((who, v));
         }
     }
+    let against: Vec<String> = refs
+        .iter()
+        .map(|(who, v)| format!("{who} {v:.4} ({:+.2} %)", 100.0 * (cd / v - 1.0)))
+        .collect();
+    println!("sphere Re = {re}: C_D = {cd:.4}; {}", against.join(", "));
     for (who, v) in refs {
         assert!(
             (cd / v - 1.0).abs() < 0.05,
