@@ -31,10 +31,38 @@ pub trait HaloExchange<T: Real> {
 /// of x − c_ī = x + c_q as well (f_ī at x comes from slot q of x − c_ī), so the halo entries of
 /// array q that are read are exactly those that are written. Filling only them, not all 19
 /// arrays of every halo node, cuts the fill's scattered traffic about fourfold.
+///
+/// The entries come in runs along x (a face row is contiguous in both the halo and the
+/// interior), so each move is a `copy_within` of a run rather than one scattered value.
 #[derive(Debug, Clone, Default)]
 pub struct Periodic {
-    /// Per direction q: (halo cell h, interior cell it stands for) with h − c_q interior.
-    moves: Vec<Vec<(usize, usize)>>,
+    /// Per direction q: runs of (first halo cell h, first interior cell it stands for, length),
+    /// with every h − c_q interior.
+    moves: Vec<Vec<Run>>,
+}
+
+/// `len` consecutive halo cells from `halo` that stand for as many interior cells from `inner`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+struct Run {
+    halo: usize,
+    inner: usize,
+    len: usize,
+}
+
+/// Merges (halo, interior) cell pairs, in x-fastest order, into runs.
+fn runs(pairs: &[(usize, usize)]) -> Vec<Run> {
+    let mut out: Vec<Run> = Vec::new();
+    for &(h, s) in pairs {
+        match out.last_mut() {
+            Some(r) if r.halo + r.len == h && r.inner + r.len == s => r.len += 1,
+            _ => out.push(Run {
+                halo: h,
+                inner: s,
+                len: 1,
+            }),
+        }
+    }
+    out
 }
 
 /// Calls `f(x, y, z)` for every halo node, in padded coordinates.
@@ -72,7 +100,7 @@ impl Periodic {
     pub fn new<T: Real>(pop: &Populations<T>) -> Self {
         let [nx, ny, nz] = pop.dims();
         let inside = |v: i64, n: usize| v >= 1 && v <= n as i64;
-        let mut moves = vec![Vec::new(); Q];
+        let mut pairs = vec![Vec::new(); Q];
         let px = pop.padded()[0];
         for_each_halo_node(pop.padded(), |x, y, z| {
             if x == 0 || x == px - 1 {
@@ -89,11 +117,13 @@ impl Periodic {
                     z as i64 - c[2] as i64,
                 ];
                 if inside(from[0], nx) && inside(from[1], ny) && inside(from[2], nz) {
-                    moves[q].push((h, s));
+                    pairs[q].push((h, s));
                 }
             }
         });
-        Periodic { moves }
+        Periodic {
+            moves: pairs.iter().map(|p| runs(p)).collect(),
+        }
     }
 }
 
@@ -105,8 +135,8 @@ impl<T: Real> HaloExchange<T> for Periodic {
             .take(Q)
             .zip(self.moves.par_iter())
             .for_each(|(arr, moves)| {
-                for &(h, s) in moves {
-                    arr[h] = arr[s];
+                for r in moves {
+                    arr.copy_within(r.inner..r.inner + r.len, r.halo);
                 }
             });
     }
@@ -118,9 +148,76 @@ impl<T: Real> HaloExchange<T> for Periodic {
             .take(Q)
             .zip(self.moves.par_iter())
             .for_each(|(arr, moves)| {
-                for &(h, s) in moves {
-                    arr[s] = arr[h];
+                for r in moves {
+                    arr.copy_within(r.halo..r.halo + r.len, r.inner);
                 }
             });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn pairs_merge_into_runs_only_where_both_sides_are_consecutive() {
+        let pairs = [(10, 50), (11, 51), (12, 52), (13, 60), (20, 61), (21, 62)];
+        let want = [
+            Run {
+                halo: 10,
+                inner: 50,
+                len: 3,
+            },
+            Run {
+                halo: 13,
+                inner: 60,
+                len: 1,
+            },
+            Run {
+                halo: 20,
+                inner: 61,
+                len: 2,
+            },
+        ];
+        assert_eq!(runs(&pairs), want);
+    }
+
+    /// After a fill, every halo entry an odd step reads (array q at halo node h with h − c_q
+    /// interior, x halo excepted) holds the value of the interior node h stands for.
+    #[test]
+    fn fill_puts_the_wrapped_interior_value_into_every_read_halo_entry() {
+        let dims = [7, 4, 3];
+        let mut pop = Populations::<f64>::new(dims);
+        for (i, v) in pop.raw_mut().iter_mut().enumerate() {
+            *v = i as f64;
+        }
+        Periodic::new(&pop).fill(&mut pop);
+        let [px, py, pz] = pop.padded();
+        let inside = |v: i64, n: usize| v >= 1 && v <= n as i64;
+        let mut checked = 0;
+        for z in 0..pz {
+            for y in 0..py {
+                for x in 1..px - 1 {
+                    if inside(y as i64, dims[1]) && inside(z as i64, dims[2]) {
+                        continue;
+                    }
+                    for (q, c) in C.iter().enumerate().skip(1) {
+                        let from = [
+                            x as i64 - c[0] as i64,
+                            y as i64 - c[1] as i64,
+                            z as i64 - c[2] as i64,
+                        ];
+                        if (0..3).all(|a| inside(from[a], dims[a])) {
+                            let s =
+                                pop.cell(wrap1(x, dims[0]), wrap1(y, dims[1]), wrap1(z, dims[2]));
+                            let h = pop.cell(x, y, z);
+                            assert_eq!(pop.get(pop.index(q, h)), pop.get(pop.index(q, s)));
+                            checked += 1;
+                        }
+                    }
+                }
+            }
+        }
+        assert!(checked > 100, "{checked}");
     }
 }

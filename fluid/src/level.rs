@@ -260,8 +260,8 @@ impl<T: Real> Level<T> {
         m
     }
 
-    /// The collision the fast kernel applies, exposed for one node (used by refill code and
-    /// tests).
+    /// The collision of eqs. 6–7 at one node, in the plain form of [`crate::collision`] (the
+    /// kernel's rearranged form agrees with it to rounding); used by refill code and tests.
     pub fn collide_one(&self, g: &[T; Q]) -> [T; Q] {
         collide(g, &self.relax)
     }

@@ -27,9 +27,16 @@ pub trait Real:
     fn from_f64(v: f64) -> Self;
     /// Widening conversion to f64.
     fn to_f64(self) -> f64;
+    /// `self * a + b` with one rounding: one instruction where the target has FMA, a
+    /// correctly rounded library call elsewhere, so every path gives the same bits.
+    fn mul_add(self, a: Self, b: Self) -> Self;
 }
 
 impl Real for f32 {
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        f32::mul_add(self, a, b)
+    }
     const BYTES: usize = 4;
     const NAME: &'static str = "f32";
     #[inline(always)]
@@ -43,6 +50,10 @@ impl Real for f32 {
 }
 
 impl Real for f64 {
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        f64::mul_add(self, a, b)
+    }
     const BYTES: usize = 8;
     const NAME: &'static str = "f64";
     #[inline(always)]

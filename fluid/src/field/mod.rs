@@ -5,33 +5,57 @@
 //! are laid end to end in one allocation whose stride is padded so consecutive arrays start 3
 //! cache lines apart modulo 4 KiB: nineteen arrays whose length is a multiple of 4 KiB would map
 //! to the same cache sets and evict each other (docs/method.md, "Notes from other codes").
+//! Rows are padded to whole cache lines and the first interior node of every row starts a cache
+//! line, so the kernel's vector loads and stores of even steps never straddle two lines.
 //! Values are deviations from rest, g_i = f_i − a_i ρ0 with ρ0 = 1, so zero is fluid at rest.
 
 use crate::lattice::Q;
 use crate::real::Real;
 
 /// The populations of one block with a one-node halo.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Populations<T> {
     /// Interior node counts (x, y, z).
     dims: [usize; 3],
     /// Padded node counts, `dims + 2`.
     padded: [usize; 3],
+    /// Elements between consecutive rows: `padded[0]` rounded up to whole cache lines.
+    row: usize,
     /// Elements between array `q` and array `q + 1`.
     stride: usize,
+    /// Where the arrays start in `data`: the element that puts x = 1 on a cache-line boundary.
+    start: usize,
     data: Vec<T>,
+}
+
+impl<T: Real> Clone for Populations<T> {
+    /// A copy with its own alignment (a cloned `Vec` may start elsewhere in its cache line).
+    fn clone(&self) -> Self {
+        let mut copy = Populations::new(self.dims);
+        copy.raw_mut().copy_from_slice(self.raw());
+        copy
+    }
 }
 
 impl<T: Real> Populations<T> {
     /// A block of `dims` interior nodes, all at rest.
     pub fn new(dims: [usize; 3]) -> Self {
         let padded = [dims[0] + 2, dims[1] + 2, dims[2] + 2];
-        let stride = Self::stride_for(padded[0] * padded[1] * padded[2]);
+        let line = 64 / T::BYTES;
+        let row = padded[0].div_ceil(line) * line;
+        let stride = Self::stride_for(row * padded[1] * padded[2]);
+        let data = vec![T::default(); Q * stride + line];
+        // Every row starts a whole number of lines after the first, so aligning x = 1 of the
+        // first row aligns them all.
+        let addr = data.as_ptr() as usize + T::BYTES;
+        let start = (64 - addr % 64) % 64 / T::BYTES;
         Populations {
             dims,
             padded,
+            row,
             stride,
-            data: vec![T::default(); Q * stride],
+            start,
+            data,
         }
     }
 
@@ -49,7 +73,9 @@ impl<T: Real> Populations<T> {
 
     /// Bytes this storage needs for `dims` interior nodes (used before allocating).
     pub fn bytes_for(dims: [usize; 3]) -> u128 {
-        let cells = (dims[0] as u128 + 2) * (dims[1] as u128 + 2) * (dims[2] as u128 + 2);
+        let line = 64 / T::BYTES;
+        let row = (dims[0] + 2).div_ceil(line) * line;
+        let cells = row as u128 * (dims[1] as u128 + 2) * (dims[2] as u128 + 2);
         cells * Q as u128 * T::BYTES as u128
     }
 
@@ -63,6 +89,11 @@ impl<T: Real> Populations<T> {
         self.padded
     }
 
+    /// Elements between consecutive rows (padded node rows, `>= padded()[0]`).
+    pub fn row(&self) -> usize {
+        self.row
+    }
+
     /// Elements between consecutive direction arrays.
     pub fn stride(&self) -> usize {
         self.stride
@@ -72,7 +103,7 @@ impl<T: Real> Populations<T> {
     /// inside a direction array. Interior node (i, j, k) is padded node (i+1, j+1, k+1).
     #[inline(always)]
     pub fn cell(&self, x: usize, y: usize, z: usize) -> usize {
-        x + self.padded[0] * (y + self.padded[1] * z)
+        x + self.row * (y + self.padded[1] * z)
     }
 
     /// Offset of padded node `cell` in direction array `q`.
@@ -102,29 +133,32 @@ impl<T: Real> Populations<T> {
     #[inline]
     pub fn offset(&self, c: [i32; 3]) -> isize {
         c[0] as isize
-            + self.padded[0] as isize * (c[1] as isize + self.padded[1] as isize * c[2] as isize)
+            + self.row as isize * (c[1] as isize + self.padded[1] as isize * c[2] as isize)
     }
 
     /// Value at flat index `i` (from [`Populations::index`]).
     #[inline(always)]
     pub fn get(&self, i: usize) -> T {
-        self.data[i]
+        self.raw()[i]
     }
 
     /// Sets the value at flat index `i`.
     #[inline(always)]
     pub fn set(&mut self, i: usize, v: T) {
-        self.data[i] = v;
+        self.raw_mut()[i] = v;
     }
 
     /// All stored values (including halo and padding).
+    #[inline(always)]
     pub fn raw(&self) -> &[T] {
-        &self.data
+        &self.data[self.start..self.start + Q * self.stride]
     }
 
     /// All stored values, mutable.
+    #[inline(always)]
     pub fn raw_mut(&mut self) -> &mut [T] {
-        &mut self.data
+        let n = Q * self.stride;
+        &mut self.data[self.start..self.start + n]
     }
 }
 
@@ -159,6 +193,23 @@ mod tests {
         let p = Populations::<f64>::new([64, 64, 64]);
         assert_eq!((p.stride() * 8) % 4096, 192);
         assert!(p.stride() >= 66 * 66 * 66);
+    }
+
+    #[test]
+    fn first_interior_node_of_every_row_starts_a_cache_line() {
+        for dims in [[5, 3, 2], [128, 4, 4], [37, 2, 3]] {
+            let mut p = Populations::<f32>::new(dims);
+            let q = p.clone();
+            for pop in [&mut p, &mut q.clone()] {
+                let base = pop.raw().as_ptr() as usize;
+                for q in 0..Q {
+                    for (y, z) in [(1, 1), (2, 1), (1, 2), (dims[1], dims[2])] {
+                        let at = base + 4 * pop.index(q, pop.cell(1, y, z));
+                        assert_eq!(at % 64, 0, "dims {dims:?}, q {q}, y {y}, z {z}");
+                    }
+                }
+            }
+        }
     }
 
     #[test]

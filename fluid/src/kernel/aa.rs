@@ -11,7 +11,7 @@
 //! Every memory location an odd-step node reads is one only that node writes, so z planes run
 //! in parallel without races.
 
-use super::lanes::collide_lanes;
+use super::lanes::{collide_lanes, Coefficients};
 use crate::collision::Relaxation;
 use crate::field::Populations;
 use crate::lattice::{opposite, C, Q};
@@ -52,10 +52,10 @@ fn stream_collide_with<T: Real>(
             dst[q] = o * stride;
         }
     }
-    let row_len = pop.padded()[0];
+    let row_len = pop.row();
     let plane_len = row_len * pop.padded()[1];
     let base = SyncPtr(pop.raw_mut().as_mut_ptr());
-    let relax = *relax;
+    let coeffs = Coefficients::new(relax);
     // Padded coordinate of the interior node a halo coordinate stands for.
     let wrap = |v: isize, n: usize| match v {
         0 => n as isize,
@@ -106,7 +106,7 @@ fn stream_collide_with<T: Real>(
                         *base.0.offset(to) = *base.0.offset(from);
                     }
                 }
-                simd.row(base.0, c0, nx, &src, &dst, &relax);
+                simd.row(base.0, c0, nx, &src, &dst, &coeffs);
                 if odd {
                     for &(from, to) in &fix_out {
                         *base.0.offset(to) = *base.0.offset(from);
@@ -155,16 +155,21 @@ impl Simd {
         n: usize,
         src: &[isize; Q],
         dst: &[isize; Q],
-        p: &Relaxation<T>,
+        p: &Coefficients<T>,
     ) {
         // SAFETY: forwarded contract; the feature variants run only where detected.
         unsafe {
-            match self {
+            match (self, p.forced) {
                 #[cfg(target_arch = "x86_64")]
-                Simd::Avx512 => row_avx512(base, c0, n, src, dst, p),
+                (Simd::Avx512, false) => row_avx512::<T, false>(base, c0, n, src, dst, p),
                 #[cfg(target_arch = "x86_64")]
-                Simd::Avx2 => row_avx2(base, c0, n, src, dst, p),
-                _ => row_generic(base, c0, n, src, dst, p),
+                (Simd::Avx512, true) => row_avx512::<T, true>(base, c0, n, src, dst, p),
+                #[cfg(target_arch = "x86_64")]
+                (Simd::Avx2, false) => row_avx2::<T, false>(base, c0, n, src, dst, p),
+                #[cfg(target_arch = "x86_64")]
+                (Simd::Avx2, true) => row_avx2::<T, true>(base, c0, n, src, dst, p),
+                (_, false) => row_generic::<T, false>(base, c0, n, src, dst, p),
+                (_, true) => row_generic::<T, true>(base, c0, n, src, dst, p),
             }
         }
     }
@@ -177,56 +182,56 @@ const fn lanes_for<T: Real>(bytes: usize) -> usize {
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
-unsafe fn row_avx512<T: Real>(
+unsafe fn row_avx512<T: Real, const F: bool>(
     base: *mut T,
     c0: usize,
     n: usize,
     src: &[isize; Q],
     dst: &[isize; Q],
-    p: &Relaxation<T>,
+    p: &Coefficients<T>,
 ) {
     // SAFETY: forwarded contract. One 64-byte register per quantity: 19 inputs fit the 32
     // registers, so nothing spills.
     unsafe {
         if lanes_for::<T>(64) == 16 {
-            row_lanes::<T, 16>(base, c0, n, src, dst, p)
+            row_lanes::<T, 16, F>(base, c0, n, src, dst, p)
         } else {
-            row_lanes::<T, 8>(base, c0, n, src, dst, p)
+            row_lanes::<T, 8, F>(base, c0, n, src, dst, p)
         }
     }
 }
 
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn row_avx2<T: Real>(
+unsafe fn row_avx2<T: Real, const F: bool>(
     base: *mut T,
     c0: usize,
     n: usize,
     src: &[isize; Q],
     dst: &[isize; Q],
-    p: &Relaxation<T>,
+    p: &Coefficients<T>,
 ) {
     // SAFETY: forwarded contract.
     unsafe {
         if lanes_for::<T>(32) == 8 {
-            row_lanes::<T, 8>(base, c0, n, src, dst, p)
+            row_lanes::<T, 8, F>(base, c0, n, src, dst, p)
         } else {
-            row_lanes::<T, 4>(base, c0, n, src, dst, p)
+            row_lanes::<T, 4, F>(base, c0, n, src, dst, p)
         }
     }
 }
 
 /// Without a known vector unit: short chunks the compiler may still vectorise.
-unsafe fn row_generic<T: Real>(
+unsafe fn row_generic<T: Real, const F: bool>(
     base: *mut T,
     c0: usize,
     n: usize,
     src: &[isize; Q],
     dst: &[isize; Q],
-    p: &Relaxation<T>,
+    p: &Coefficients<T>,
 ) {
     // SAFETY: forwarded contract.
-    unsafe { row_lanes::<T, 4>(base, c0, n, src, dst, p) }
+    unsafe { row_lanes::<T, 4, F>(base, c0, n, src, dst, p) }
 }
 
 /// Collides and streams the `n` nodes of one row starting at padded cell `c0`: chunks of `N`
@@ -237,18 +242,22 @@ unsafe fn row_generic<T: Real>(
 /// `base + src[q] + c0 + x` and `base + dst[q] + c0 + x` must be in bounds, and no other thread
 /// may touch those locations during the call.
 #[inline(always)]
-unsafe fn row_lanes<T: Real, const N: usize>(
+unsafe fn row_lanes<T: Real, const N: usize, const F: bool>(
     base: *mut T,
     c0: usize,
     n: usize,
     src: &[isize; Q],
     dst: &[isize; Q],
-    p: &Relaxation<T>,
+    p: &Coefficients<T>,
 ) {
     let mut x = 0;
     while x + N <= n {
+        let at = (c0 + x) as isize;
+        if (x * T::BYTES).is_multiple_of(64) {
+            prefetch(base, src, at);
+        }
         // SAFETY: nodes x .. x+N of the row, in bounds by the contract.
-        unsafe { collide_lanes::<T, N>(base, (c0 + x) as isize, src, dst, p) };
+        unsafe { collide_lanes::<T, N, F>(base, at, src, dst, p) };
         x += N;
     }
     // The tail, n mod N < N nodes, in chunks of 8, 4, 2 and 1 (as many as fit): every chunk a
@@ -257,7 +266,7 @@ unsafe fn row_lanes<T: Real, const N: usize>(
         ($w:literal) => {
             if N > $w && n - x >= $w {
                 // SAFETY: nodes x .. x+w of the row, in bounds by the contract.
-                unsafe { collide_lanes::<T, $w>(base, (c0 + x) as isize, src, dst, p) };
+                unsafe { collide_lanes::<T, $w, F>(base, (c0 + x) as isize, src, dst, p) };
                 x += $w;
             }
         };
@@ -267,6 +276,29 @@ unsafe fn row_lanes<T: Real, const N: usize>(
     tail!(2);
     tail!(1);
     debug_assert_eq!(x, n);
+}
+
+/// How far ahead of the chunk being collided the row's lines are requested. The hardware
+/// prefetchers alone keep too few of the 19 streams in flight per core; 512 B (8 lines) was the
+/// best of 256 B–2 KiB on the development machine (+10 % over none, `fluid bench`).
+const PREFETCH_BYTES: usize = 512;
+
+/// Requests, for every direction, the cache line [`PREFETCH_BYTES`] ahead of `at` (the loads
+/// of an AA step and its stores hit the same lines, so the loads' lines are all it needs).
+#[inline(always)]
+fn prefetch<T: Real>(base: *mut T, src: &[isize; Q], at: isize) {
+    #[cfg(target_arch = "x86_64")]
+    for &s in src {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let ahead = (PREFETCH_BYTES / T::BYTES) as isize;
+        // A prefetch never faults, so running past the row (into the halo, padding or the next
+        // row) is harmless; wrapping_offset keeps the address arithmetic defined.
+        let p = base.wrapping_offset(s + at + ahead);
+        // SAFETY: prefetching reads no memory the program can observe.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(p as *const i8) };
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = (base, src, at);
 }
 
 #[cfg(test)]
@@ -282,11 +314,10 @@ mod tests {
             let dims = [37, 5, 4];
             let mut pop = Populations::<T>::new(dims);
             let halo = Periodic::new(&pop);
-            let [px, py, _] = pop.padded();
             for z in 1..=dims[2] {
                 for y in 1..=dims[1] {
                     for x in 1..=dims[0] {
-                        let cell = x + px * (y + py * z);
+                        let cell = pop.cell(x, y, z);
                         for q in 0..Q {
                             let v = 1e-3 * ((q * 7 + x * 3 + y * 5 + z * 11) % 17) as f64;
                             let i = pop.index(q, cell);
