@@ -45,6 +45,7 @@ impl<T: Real> Populations<T> {
         let row = padded[0].div_ceil(line) * line;
         let stride = Self::stride_for(row * padded[1] * padded[2]);
         let data = vec![T::default(); Q * stride + line];
+        ask_for_huge_pages(&data);
         // Every row starts a whole number of lines after the first, so aligning x = 1 of the
         // first row aligns them all.
         let addr = data.as_ptr() as usize + T::BYTES;
@@ -160,6 +161,29 @@ impl<T: Real> Populations<T> {
         let n = Q * self.stride;
         &mut self.data[self.start..self.start + n]
     }
+}
+
+/// Asks the kernel to back `data` with transparent huge pages where it does so only on request
+/// (`madvise` mode, the common default). The kernel's 19 streams cross a 4 KiB page every 1024
+/// f32 values each, so with small pages most steps of a row miss the TLB: huge pages gave +4 %
+/// (f32) and +9 % (f64) on the 128³ box. A refusal changes nothing but speed, so it is ignored.
+fn ask_for_huge_pages<T>(data: &[T]) {
+    #[cfg(target_os = "linux")]
+    {
+        let page = 4096;
+        let start = data.as_ptr() as usize;
+        let end = start + std::mem::size_of_val(data);
+        let first = start.div_ceil(page) * page;
+        if end > first + (2 << 20) {
+            // SAFETY: madvise only changes how the kernel backs the pages of this live
+            // allocation (page-aligned sub-range); it does not touch their contents.
+            unsafe {
+                libc::madvise(first as *mut libc::c_void, end - first, libc::MADV_HUGEPAGE);
+            }
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    let _ = data;
 }
 
 /// `v` wrapped into `0..d`. Callers are at most a box length outside, so two compares replace
