@@ -184,45 +184,174 @@ fn for_each_node<T: Real>(
     }
 }
 
+/// What one row contributed: Σ ρu, the largest u² and whether any node may be unstable.
+struct RowStats {
+    momentum: [f64; 3],
+    umax2: f64,
+    suspect: bool,
+}
+
+/// The constants of a sweep.
+#[derive(Clone, Copy)]
+struct Limits {
+    half_f: [f64; 3],
+    mach2: f64,
+}
+
+/// Σ ρu, max u² and the instability flag over x in `a..b` of one row. The chunk nodes keep one
+/// partial sum per lane (added in x order within a lane, the lanes then in order), so the
+/// result is the same for any thread count; the arithmetic per node is whole-chunk, without
+/// branches, and the exact first unstable node is found afterwards, only in a suspect row.
+#[inline(always)]
+fn row_stats<T: Real>(src: &RowSource, raw: &[T], (a, b): (usize, usize), k: Limits) -> RowStats {
+    let mut lane_p = [[0.0f64; LANES]; 3];
+    let mut lane_u2 = [0.0f64; LANES];
+    let mut lane_ok = [true; LANES];
+    let mut out = RowStats {
+        momentum: [0.0; 3],
+        umax2: 0.0,
+        suspect: false,
+    };
+    let one = |out: &mut RowStats, [d, jx, jy, jz]: [f64; 4]| {
+        let rho = 1.0 + d;
+        let m = [jx + k.half_f[0], jy + k.half_f[1], jz + k.half_f[2]];
+        for a in 0..3 {
+            out.momentum[a] += m[a];
+        }
+        let u2 = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) / (rho * rho);
+        out.umax2 = out.umax2.max(u2);
+        out.suspect |= !(u2 <= k.mach2 && rho.is_finite());
+    };
+    let nx = src.nx;
+    let mut x = a;
+    while x < b {
+        if x >= 1 && x + LANES < nx && x + LANES <= b {
+            let c = src.chunk(raw, x);
+            for l in 0..LANES {
+                let rho = 1.0 + c[0][l];
+                let m = [
+                    c[1][l] + k.half_f[0],
+                    c[2][l] + k.half_f[1],
+                    c[3][l] + k.half_f[2],
+                ];
+                for a in 0..3 {
+                    lane_p[a][l] += m[a];
+                }
+                let u2 = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) / (rho * rho);
+                lane_u2[l] = lane_u2[l].max(u2);
+                lane_ok[l] &= u2 <= k.mach2 && rho.is_finite();
+            }
+            x += LANES;
+        } else {
+            one(&mut out, src.node(raw, x));
+            x += 1;
+        }
+    }
+    for l in 0..LANES {
+        for a in 0..3 {
+            out.momentum[a] += lane_p[a][l];
+        }
+        out.umax2 = out.umax2.max(lane_u2[l]);
+        out.suspect |= !lane_ok[l];
+    }
+    out
+}
+
+/// One z plane of [`Level::field_stats`]: (Σ ρu, max u², first unstable node).
+#[inline(always)]
+fn plane_stats<T: Real>(
+    level: &Level<T>,
+    region: Region,
+    z: usize,
+    k: Limits,
+) -> ([f64; 3], f64, Option<([usize; 3], Unstable)>) {
+    let [nx, ny, _] = level.dims();
+    let raw = level.populations().raw();
+    let mut p = [0.0; 3];
+    let mut umax2 = 0.0f64;
+    let mut bad = None;
+    for y in 0..ny {
+        let ranges = region.row_ranges(nx, y, z);
+        if ranges.iter().all(|r| r.0 >= r.1) {
+            continue;
+        }
+        let src = RowSource::new(level, y, z);
+        for range in ranges {
+            let r = row_stats(&src, raw, range, k);
+            for a in 0..3 {
+                p[a] += r.momentum[a];
+            }
+            umax2 = umax2.max(r.umax2);
+            if r.suspect && bad.is_none() {
+                bad = first_unstable_in_row(&src, raw, range, k, y, z);
+            }
+        }
+    }
+    (p, umax2, bad)
+}
+
+/// The first node of x in `a..b` of a suspect row with NaN or Mach above the limit (node by node).
+fn first_unstable_in_row<T: Real>(
+    src: &RowSource,
+    raw: &[T],
+    (a, b): (usize, usize),
+    k: Limits,
+    y: usize,
+    z: usize,
+) -> Option<([usize; 3], Unstable)> {
+    (a..b).find_map(|x| {
+        let [d, jx, jy, jz] = src.node(raw, x);
+        let rho = 1.0 + d;
+        let m = [jx + k.half_f[0], jy + k.half_f[1], jz + k.half_f[2]];
+        let u2 = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) / (rho * rho);
+        if u2 <= k.mach2 && rho.is_finite() {
+            None
+        } else if u2.is_finite() && rho.is_finite() {
+            Some(([x, y, z], Unstable::Mach(u2.sqrt() / CS)))
+        } else {
+            Some(([x, y, z], Unstable::NotFinite))
+        }
+    })
+}
+
+/// [`plane_stats`] compiled for AVX2 and FMA (the chunk arithmetic then runs four f64 lanes
+/// per instruction).
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn plane_stats_avx2<T: Real>(
+    level: &Level<T>,
+    region: Region,
+    z: usize,
+    k: Limits,
+) -> ([f64; 3], f64, Option<([usize; 3], Unstable)>) {
+    plane_stats(level, region, z, k)
+}
+
 impl<T: Real> Level<T> {
     /// Momentum, largest speed and the first unstable node over `region` (module doc).
     /// ρu = j + F/2 (u = (j + F/2)/ρ), so the momentum needs no division.
     pub fn field_stats(&self, region: Region) -> FieldStats {
-        let [nx, ny, nz] = self.dims();
-        let raw = self.populations().raw();
-        let half_f = self.force().map(|f| 0.5 * f);
-        let mach2 = (crate::safety::MACH_LIMIT * CS).powi(2);
+        let nz = self.dims()[2];
+        let k = Limits {
+            half_f: self.force().map(|f| 0.5 * f),
+            mach2: (crate::safety::MACH_LIMIT * CS).powi(2),
+        };
+        #[cfg(target_arch = "x86_64")]
+        let wide = std::arch::is_x86_feature_detected!("avx2")
+            && std::arch::is_x86_feature_detected!("fma");
+        #[cfg(not(target_arch = "x86_64"))]
+        let wide = false;
         let plane = |z: usize| {
-            let mut p = [0.0; 3];
-            let mut umax2 = 0.0f64;
-            let mut bad = None;
-            for y in 0..ny {
-                let ranges = region.row_ranges(nx, y, z);
-                if ranges.iter().all(|r| r.0 >= r.1) {
-                    continue;
-                }
-                let src = RowSource::new(self, y, z);
-                for range in ranges {
-                    for_each_node(&src, raw, range, |x, [d, jx, jy, jz]| {
-                        let rho = 1.0 + d;
-                        let m = [jx + half_f[0], jy + half_f[1], jz + half_f[2]];
-                        for k in 0..3 {
-                            p[k] += m[k];
-                        }
-                        let u2 = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) / (rho * rho);
-                        umax2 = umax2.max(u2);
-                        if bad.is_none() && !(u2 <= mach2 && rho.is_finite()) {
-                            let why = if u2.is_finite() && rho.is_finite() {
-                                Unstable::Mach(u2.sqrt() / CS)
-                            } else {
-                                Unstable::NotFinite
-                            };
-                            bad = Some(([x, y, z], why));
-                        }
-                    });
-                }
+            #[cfg(target_arch = "x86_64")]
+            if wide {
+                // SAFETY: AVX2 and FMA were detected just above.
+                return unsafe { plane_stats_avx2(self, region, z, k) };
             }
-            (p, umax2, bad)
+            let _ = wide;
+            plane_stats(self, region, z, k)
         };
         let planes: Vec<_> = (0..nz).into_par_iter().map(plane).collect();
         let mut stats = FieldStats {
