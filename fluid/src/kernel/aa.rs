@@ -1,6 +1,6 @@
 //! The fast stream-collide kernel: in-place AA-pattern streaming (Bailey et al. 2009) with the
-//! collision of eqs. 6–7 vectorised across the nodes of a row (one AVX-512 or AVX2 register
-//! per quantity, [`super::lanes`]), rayon over z planes.
+//! collision of eqs. 6–7 vectorised across the nodes of a row (one AVX-512 register or two
+//! AVX2 registers per quantity, [`super::lanes`]), rayon over z planes.
 //!
 //! One array set, no second copy: an even step reads f_i at x from slot i and writes f_i* back
 //! at x into slot ī; an odd step reads f_i at x from slot ī of x − c_i and writes f_i* into slot
@@ -211,12 +211,14 @@ unsafe fn row_avx2<T: Real, const F: bool>(
     dst: &[isize; Q],
     p: &Coefficients<T>,
 ) {
-    // SAFETY: forwarded contract.
+    // SAFETY: forwarded contract. Two 32-byte registers per quantity: the two halves' loads
+    // and arithmetic overlap, which on the development machine (AMD EPYC, AVX2) was 14 % faster
+    // than one register per quantity (f32 and f64) and 40 % faster than four (those spill).
     unsafe {
         if lanes_for::<T>(32) == 8 {
-            row_lanes::<T, 8, F>(base, c0, n, src, dst, p)
+            row_lanes::<T, 16, F>(base, c0, n, src, dst, p)
         } else {
-            row_lanes::<T, 4, F>(base, c0, n, src, dst, p)
+            row_lanes::<T, 8, F>(base, c0, n, src, dst, p)
         }
     }
 }

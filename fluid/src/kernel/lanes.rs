@@ -2,7 +2,7 @@
 //!
 //! [`Lanes`] is `N` nodes' values of one quantity held side by side; its arithmetic is written
 //! lane by lane and inlined into the kernel's `#[target_feature]` functions, where LLVM maps
-//! each operation to one AVX-512 or AVX2 instruction.
+//! each operation to one AVX-512 instruction or two AVX2 ones.
 //!
 //! [`collide`] is eqs. 6–7 rearranged for few operations (docs/method.md, "The kernel's form of
 //! the collision"): moments from the sums and differences of opposite pairs, the Hermite
