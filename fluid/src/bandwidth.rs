@@ -8,7 +8,11 @@
 //!   write-allocate reads `b` too;
 //! - non-temporal copy: the same with streaming stores (x86-64 `movntpd`), no write-allocate;
 //! - read-modify-write: `a[i] = s·a[i] + t` in place — also 16 B per element and no
-//!   write-allocate: the model of in-place (AA) streaming.
+//!   write-allocate: the model of in-place (AA) streaming, run as one: the array is seen as 19
+//!   direction arrays that each thread sweeps together, line by line, lines requested 512 B
+//!   ahead, AVX2 where present. A single-stream loop stayed ~20 % below what the AA kernel
+//!   itself moved (DRAM serves many streams better than one), and a probe below the kernels it
+//!   measures is no bound.
 //!
 //! Each kernel runs `repeats` times and the fastest pass counts (the usual STREAM practice);
 //! the best of the three is the bandwidth a D3Q19 kernel is measured against, so a kernel
@@ -86,6 +90,64 @@ fn copy_streaming(dst: &mut [f64], src: &[f64]) {
     dst.copy_from_slice(src);
 }
 
+/// In-place streams of the read-modify-write probe: as many as a D3Q19 AA step keeps open.
+const STREAMS: usize = 19;
+
+/// `v = 0.999999 v + 1e-9` over `a`, seen as [`STREAMS`] equal direction arrays that every
+/// thread sweeps together over its share of cells, line by line, as an AA step does.
+fn rmw(a: &mut [f64]) {
+    let m = a.len() / STREAMS;
+    let threads = rayon::current_num_threads();
+    let share = m.div_ceil(threads).max(8);
+    let mut parts: Vec<Vec<&mut [f64]>> = (0..threads).map(|_| Vec::new()).collect();
+    for stream in a.chunks_mut(m).take(STREAMS) {
+        for (t, part) in stream.chunks_mut(share).enumerate() {
+            parts[t].push(part);
+        }
+    }
+    parts.into_par_iter().for_each(|mut p| {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the features were detected just above.
+            return unsafe { rmw_avx2(&mut p) };
+        }
+        rmw_lines(&mut p);
+    });
+}
+
+/// [`rmw_lines`] compiled for AVX2 and FMA.
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn rmw_avx2(streams: &mut [&mut [f64]]) {
+    rmw_lines(streams)
+}
+
+/// The in-place update of `streams`, a cache line (8 values) of each in turn, every line
+/// requested 512 B ahead.
+#[inline(always)]
+fn rmw_lines(streams: &mut [&mut [f64]]) {
+    const AHEAD: usize = 512 / 8;
+    let len = streams.iter().map(|s| s.len()).min().unwrap_or(0);
+    for k in (0..len).step_by(8) {
+        for s in streams.iter_mut() {
+            #[cfg(target_arch = "x86_64")]
+            {
+                use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+                let p = s.as_ptr().wrapping_add((k + AHEAD).min(len - 1));
+                // SAFETY: a prefetch reads nothing the program can observe; p is inside `s`.
+                unsafe { _mm_prefetch::<_MM_HINT_T0>(p as *const i8) };
+            }
+            for v in &mut s[k..(k + 8).min(len)] {
+                *v = 0.999_999 * *v + 1e-9;
+            }
+        }
+    }
+}
+
 /// Runs both kernels on arrays of `array_bytes` bytes each (`repeats` ≥ 1 passes each).
 pub fn measure(array_bytes: usize, repeats: usize) -> Bandwidth {
     let n = (array_bytes / 8).max(CHUNK);
@@ -121,8 +183,7 @@ pub fn measure(array_bytes: usize, repeats: usize) -> Bandwidth {
         best_nt = best_nt.min(t.elapsed().as_secs_f64());
 
         let t = Instant::now();
-        a.par_chunks_mut(share)
-            .for_each(|s| s.iter_mut().for_each(|v| *v = 0.999_999 * *v + 1e-9));
+        a.par_chunks_mut(share).for_each(rmw);
         best_rmw = best_rmw.min(t.elapsed().as_secs_f64());
     }
     // Keep the results observable so neither loop can be optimised away.
@@ -159,6 +220,16 @@ mod tests {
             bw.rmw_bytes_per_s,
         ];
         assert_eq!(best, all.iter().cloned().fold(0.0, f64::max), "{name}");
+    }
+
+    #[test]
+    fn in_place_probe_updates_every_element() {
+        // 19 streams of 53 values: whole lines, a partial last line, every share.
+        let mut a: Vec<f64> = (0..STREAMS * 53).map(|i| i as f64).collect();
+        rmw(&mut a);
+        for (i, v) in a.iter().enumerate() {
+            assert_eq!(*v, 0.999_999 * i as f64 + 1e-9, "element {i}");
+        }
     }
 
     #[test]
