@@ -215,8 +215,8 @@ fn row_stats<T: Real>(src: &RowSource, raw: &[T], (a, b): (usize, usize), k: Lim
     let one = |out: &mut RowStats, [d, jx, jy, jz]: [f64; 4]| {
         let rho = 1.0 + d;
         let m = [jx + k.half_f[0], jy + k.half_f[1], jz + k.half_f[2]];
-        for a in 0..3 {
-            out.momentum[a] += m[a];
+        for (p, v) in out.momentum.iter_mut().zip(m) {
+            *p += v;
         }
         let u2 = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) / (rho * rho);
         out.umax2 = out.umax2.max(u2);
@@ -234,8 +234,8 @@ fn row_stats<T: Real>(src: &RowSource, raw: &[T], (a, b): (usize, usize), k: Lim
                     c[2][l] + k.half_f[1],
                     c[3][l] + k.half_f[2],
                 ];
-                for a in 0..3 {
-                    lane_p[a][l] += m[a];
+                for (p, v) in lane_p.iter_mut().zip(m) {
+                    p[l] += v;
                 }
                 let u2 = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) / (rho * rho);
                 lane_u2[l] = lane_u2[l].max(u2);
