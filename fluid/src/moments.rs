@@ -248,8 +248,8 @@ fn row_stats<T: Real>(src: &RowSource, raw: &[T], (a, b): (usize, usize), k: Lim
         }
     }
     for l in 0..LANES {
-        for a in 0..3 {
-            out.momentum[a] += lane_p[a][l];
+        for (p, lanes) in out.momentum.iter_mut().zip(&lane_p) {
+            *p += lanes[l];
         }
         out.umax2 = out.umax2.max(lane_u2[l]);
         out.suspect |= !lane_ok[l];
@@ -257,14 +257,17 @@ fn row_stats<T: Real>(src: &RowSource, raw: &[T], (a, b): (usize, usize), k: Lim
     out
 }
 
-/// One z plane of [`Level::field_stats`]: (Σ ρu, max u², first unstable node).
+/// What one z plane contributed: (Σ ρu, max u², first unstable node).
+type PlaneStats = ([f64; 3], f64, Option<([usize; 3], Unstable)>);
+
+/// One z plane of [`Level::field_stats`].
 #[inline(always)]
 fn plane_stats<T: Real>(
     level: &Level<T>,
     region: Region,
     z: usize,
     k: Limits,
-) -> ([f64; 3], f64, Option<([usize; 3], Unstable)>) {
+) -> PlaneStats {
     let [nx, ny, _] = level.dims();
     let raw = level.populations().raw();
     let mut p = [0.0; 3];
@@ -326,7 +329,7 @@ unsafe fn plane_stats_avx2<T: Real>(
     region: Region,
     z: usize,
     k: Limits,
-) -> ([f64; 3], f64, Option<([usize; 3], Unstable)>) {
+) -> PlaneStats {
     plane_stats(level, region, z, k)
 }
 
