@@ -281,8 +281,8 @@ fn plane_stats<T: Real>(
         let src = RowSource::new(level, y, z);
         for range in ranges {
             let r = row_stats(&src, raw, range, k);
-            for a in 0..3 {
-                p[a] += r.momentum[a];
+            for (pa, v) in p.iter_mut().zip(r.momentum) {
+                *pa += v;
             }
             umax2 = umax2.max(r.umax2);
             if r.suspect && bad.is_none() {
