@@ -1,6 +1,6 @@
 //! The fast stream-collide kernel: in-place AA-pattern streaming (Bailey et al. 2009) with the
 //! collision of eqs. 6–7 vectorised across the nodes of a row (one AVX-512 register or two
-//! AVX2 registers per quantity, [`super::lanes`]), rayon over z planes.
+//! AVX2 registers per quantity, `kernel/lanes.rs`), rayon over z planes.
 //!
 //! One array set, no second copy: an even step reads f_i at x from slot i and writes f_i* back
 //! at x into slot ī; an odd step reads f_i at x from slot ī of x − c_i and writes f_i* into slot
