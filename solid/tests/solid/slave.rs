@@ -1,0 +1,65 @@
+//! The plate slave's lifecycle (`shared::slave::Slave`).
+
+use crate::common::spec;
+use solid::Plate;
+
+/// The slave lifecycle (shared::slave::Slave): set-up gives the plate's triangles and initial
+/// state, a step equals `run.substeps` library substeps under the same forces, the state blob
+/// resumes bit for bit, and wrong lengths are refused with the array named.
+#[test]
+fn plate_slave_follows_the_lifecycle() {
+    use shared::slave::{Slave, StepInput, StepOutput};
+    use solid::slave::PlateSlave;
+    let s = spec(&["actuation.leading_edge=held"]);
+    let mut slave = PlateSlave::new(&s).unwrap();
+    let reply = slave.set_up(None).unwrap();
+    let mesh = reply.mesh.unwrap();
+    mesh.check().unwrap();
+    assert_eq!(reply.substeps, 8);
+    let n = mesh.node_count();
+    let mut lib = Plate::from_spec(&s).unwrap();
+    assert_eq!(mesh.triangles, lib.triangles());
+    let forces: Vec<f64> = (0..3 * n).map(|k| 1e-3 * ((k % 7) as f64 - 3.0)).collect();
+    let nodal: Vec<[f64; 3]> = forces.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+    let mut out = StepOutput::zeros(6 * n);
+    let mut state = Vec::new();
+    for step in 0..20 {
+        if step == 10 {
+            state = slave.get_state().unwrap();
+        }
+        let input = StepInput {
+            step,
+            time: step as f64,
+            data: &forces,
+        };
+        slave.do_step(input, &mut out).unwrap();
+        lib.set_external_nodal_forces(&nodal).unwrap();
+        lib.step_fluid_step();
+    }
+    for (k, x) in lib.positions().iter().enumerate() {
+        assert_eq!(&out.data[6 * k..6 * k + 3], x);
+    }
+    let end = out.data.clone();
+    let mut again = PlateSlave::new(&s).unwrap();
+    again.set_up(None).unwrap();
+    again.set_state(&state).unwrap();
+    for step in 10..20 {
+        let input = StepInput {
+            step,
+            time: step as f64,
+            data: &forces,
+        };
+        again.do_step(input, &mut out).unwrap();
+    }
+    assert_eq!(out.data, end, "resumed from the state blob, bit for bit");
+    let bad = StepInput {
+        step: 20,
+        time: 20.0,
+        data: &forces[..6],
+    };
+    let err = again.do_step(bad, &mut out).unwrap_err().to_string();
+    assert!(
+        err.contains("nodal forces") && err.contains(&format!("{}", 3 * n)),
+        "{err}"
+    );
+}
