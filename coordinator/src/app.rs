@@ -3,7 +3,8 @@
 //! loop, record, checkpoint on schedule or on SIGINT, and on any fault stop both slaves,
 //! reap them and clean iceoryx2's dead-node resources before reporting.
 
-use crate::checkpoint::{Checkpoint, CheckpointError, CHECKPOINT_FORMAT};
+use crate::checkpoint::{Checkpoint, CheckpointError};
+use crate::launch::{LaunchPlan, Slaves};
 use crate::master::{Master, MasterError};
 use crate::progress::Progress;
 use crate::record::live::LiveFiles;
@@ -14,52 +15,11 @@ use crate::supervise::SlaveCommand;
 use crate::swimmer::col;
 use crate::testing::{TestFluid, TestSolid};
 use crate::transport::{IpcSession, SlaveLink, ThreadSlave};
-use serde::{Deserialize, Serialize};
 use shared::slave::{Role, Slave, SlaveError, SlaveFactory};
 use shared::Spec;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
-
-/// Where the slaves come from.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub enum Slaves {
-    /// Child processes speaking the iceoryx2 protocol.
-    Processes {
-        /// The fluid executable.
-        fluid: SlaveCommand,
-        /// The solid executable.
-        solid: SlaveCommand,
-    },
-    /// The test doubles of [`crate::testing`], each in a thread of this process.
-    InProcessTestDoubles,
-    /// The project's solvers (lattice Boltzmann fluid, and the lattice spring plate or the
-    /// rigid plate), each in a thread of this process ([`crate::solvers`]).
-    InProcessSolvers {
-        /// The structural model.
-        solid: crate::solvers::SolidModel,
-    },
-    /// Models an embedding program builds and passes to [`execute_in_process`]; the names
-    /// are recorded in the summary and checkpoints.
-    InProcess {
-        /// Name of the fluid model.
-        fluid: String,
-        /// Name of the solid model.
-        solid: String,
-    },
-}
-
-/// How to launch and supervise a run (stored in checkpoints, so `resume` repeats it).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct LaunchPlan {
-    /// The slaves.
-    pub slaves: Slaves,
-    /// Seconds a slave may take to answer one request before it counts as hung.
-    pub timeout_s: f64,
-    /// `--checkpoint-every`: every this many periods; `None`: the default schedule
-    /// ([`CheckpointPolicy::Auto`]); 0: none.
-    pub checkpoint_every: Option<f64>,
-}
 
 /// A run to execute.
 pub struct RunRequest {
@@ -405,18 +365,17 @@ fn drive<F: SlaveLink, S: SlaveLink>(
         let state = master.save()?;
         // The series on disk reaches at least as far as the checkpoint.
         live.sync().map_err(|e| output(&e))?;
-        let cp = Checkpoint {
-            format: CHECKPOINT_FORMAT,
-            spec_toml: spec.to_toml_string(),
-            settings: req.settings.clone(),
-            launch: req.plan.clone(),
-            master: state,
-            recorder: recorder.clone(),
-            timing: crate::master::Timing {
+        let cp = Checkpoint::new(
+            spec.to_toml_string(),
+            req.settings.clone(),
+            req.plan.clone(),
+            state,
+            recorder.clone(),
+            crate::master::Timing {
                 wall_s: earlier_wall + wall.elapsed().as_secs_f64(),
                 ..master.timing()
             },
-        };
+        );
         Ok(crate::checkpoint::save_rotating(&cp, out)?)
     };
     let u0 = spec.swimmer.length / period;

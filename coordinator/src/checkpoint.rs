@@ -14,7 +14,7 @@
 //! checkpoint stays where it was. [`read_latest`] takes the newest that reads back intact and
 //! says why it passed over a newer one.
 
-use crate::app::LaunchPlan;
+use crate::launch::LaunchPlan;
 use crate::master::{MasterState, Timing};
 use crate::record::outdir::OutputDir;
 use crate::record::Recorder;
@@ -31,11 +31,12 @@ pub const MAGIC: [u8; 8] = *b"FLXSWCP\n";
 /// Bytes before the payload: magic, format, payload length, CRC-32.
 pub const HEADER_BYTES: usize = 8 + 4 + 8 + 4;
 
-/// One checkpoint.
+/// One checkpoint. Built with [`Checkpoint::new`], which stamps [`CHECKPOINT_FORMAT`]; the
+/// field order below is the payload layout (bincode writes fields in declaration order).
 #[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct Checkpoint {
-    /// [`CHECKPOINT_FORMAT`] of the writer.
-    pub format: u32,
+    /// [`CHECKPOINT_FORMAT`] of the writer; private, so only [`Checkpoint::new`] sets it.
+    format: u32,
     /// The resolved spec as TOML.
     pub spec_toml: String,
     /// The `[coordinator]` section.
@@ -110,6 +111,31 @@ fn decode_bounded(payload: &[u8]) -> Result<(Checkpoint, usize), bincode::error:
 }
 
 impl Checkpoint {
+    /// A checkpoint of the current format ([`CHECKPOINT_FORMAT`]).
+    pub fn new(
+        spec_toml: String,
+        settings: CoordinatorSpec,
+        launch: LaunchPlan,
+        master: MasterState,
+        recorder: Recorder,
+        timing: Timing,
+    ) -> Checkpoint {
+        Checkpoint {
+            format: CHECKPOINT_FORMAT,
+            spec_toml,
+            settings,
+            launch,
+            master,
+            recorder,
+            timing,
+        }
+    }
+
+    /// The format version this checkpoint was written with.
+    pub fn format(&self) -> u32 {
+        self.format
+    }
+
     /// The file's bytes: header and payload.
     pub fn encode(&self, path: &Path) -> Result<Vec<u8>, CheckpointError> {
         // The payload is encoded after room for the header, which is filled in afterwards:
@@ -275,7 +301,7 @@ pub fn read_latest(out: &OutputDir) -> Result<(Checkpoint, PathBuf, Vec<String>)
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::app::Slaves;
+    use crate::launch::Slaves;
     use shared::slave::SurfaceMesh;
 
     fn sample() -> Checkpoint {
@@ -283,16 +309,15 @@ mod tests {
             triangles: vec![[0, 1, 2]],
             initial: (0..18).map(|i| i as f64 * 0.1).collect(),
         };
-        Checkpoint {
-            format: CHECKPOINT_FORMAT,
-            spec_toml: "[run]\nperiods = 1.0\n".into(),
-            settings: CoordinatorSpec::default(),
-            launch: LaunchPlan {
+        Checkpoint::new(
+            "[run]\nperiods = 1.0\n".into(),
+            CoordinatorSpec::default(),
+            LaunchPlan {
                 slaves: Slaves::InProcessTestDoubles,
                 timeout_s: 3.0,
                 checkpoint_every: Some(0.5),
             },
-            master: MasterState {
+            MasterState {
                 step: 7,
                 surface: mesh.initial.clone(),
                 fluid: vec![1, 2, 3],
@@ -303,9 +328,128 @@ mod tests {
                 },
                 previous_forces: vec![0.25; 9],
             },
-            recorder: Recorder::new(&mesh, 40.0, 5),
-            timing: Timing::default(),
+            Recorder::new(&mesh, 40.0, 5),
+            Timing::default(),
+        )
+    }
+
+    /// Where the committed bytes of [`golden`] for the current format live.
+    fn golden_path() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join(format!("tests/data/checkpoint-v{CHECKPOINT_FORMAT}.bin"))
+    }
+
+    /// A fixed checkpoint with every field set here (no defaults that may drift), every
+    /// container non-empty and the richest launch variant, so the bytes cover the whole layout.
+    fn golden() -> Checkpoint {
+        use crate::master::GridFrame;
+        use crate::supervise::SlaveCommand;
+        use crate::swimmer::Row;
+        let mesh = SurfaceMesh {
+            triangles: vec![[0, 1, 2]],
+            initial: (0..18).map(|i| i as f64 * 0.25).collect(),
+        };
+        let mut recorder = Recorder::new(&mesh, 40.0, 5);
+        recorder.rows.push(Row {
+            step: 1,
+            values: std::array::from_fn(|i| i as f64 * 0.5),
+        });
+        let command = |program: &str| SlaveCommand {
+            program: program.into(),
+            args: vec!["slave".into(), "--quiet".into()],
+        };
+        Checkpoint::new(
+            "[run]\nperiods = 2.0\n".into(),
+            CoordinatorSpec {
+                follow_swimmer: Some(true),
+                recentre_periods: 3.0,
+                steady_periods: Some(4),
+                plate_position: Some([1.0, 2.0, 3.0]),
+                force_average: true,
+            },
+            LaunchPlan {
+                slaves: Slaves::Processes {
+                    fluid: command("fluid"),
+                    solid: command("solid"),
+                },
+                timeout_s: 30.0,
+                checkpoint_every: Some(0.5),
+            },
+            MasterState {
+                step: 7,
+                surface: mesh.initial.clone(),
+                fluid: vec![1, 2, 3],
+                solid: vec![4, 5],
+                frame: GridFrame {
+                    velocity: [-0.01, 0.0, 0.0],
+                    displacement: [-3.5, 0.0, 0.0],
+                },
+                previous_forces: vec![0.25; 9],
+            },
+            recorder,
+            Timing {
+                fluid_s: 1.5,
+                solid_s: 0.5,
+                transport_s: 0.25,
+                steps: 7,
+                fluid_node_updates: 1e6,
+                wall_s: 2.5,
+            },
+        )
+    }
+
+    /// The on-disk layout is pinned: the encoding of [`golden`] equals the bytes committed for
+    /// this [`CHECKPOINT_FORMAT`]. A change to any type a checkpoint holds (fields, their
+    /// order or types, enum variants) fails here until the format is bumped, so an old
+    /// checkpoint is refused by its version instead of misread. `FLEXSWIM_REGENERATE_CHECKPOINT=1`
+    /// writes the file of a new format; it never overwrites the file of an existing one.
+    #[test]
+    fn layout_matches_the_golden_bytes_of_this_format() {
+        const REGENERATE: &str = "FLEXSWIM_REGENERATE_CHECKPOINT";
+        let path = golden_path();
+        let bytes = golden().encode(&path).unwrap();
+        let how = format!(
+            "bump CHECKPOINT_FORMAT in coordinator/src/checkpoint.rs and regenerate the golden \
+             file with `{REGENERATE}=1 cargo test -p coordinator --release golden` (then commit \
+             {}; the file of the old format may be deleted)",
+            path.display()
+        );
+        if std::env::var_os(REGENERATE).is_some() && !path.exists() {
+            std::fs::write(&path, &bytes).unwrap();
         }
+        let committed = std::fs::read(&path).unwrap_or_else(|e| {
+            panic!(
+                "{}: {e}: no golden checkpoint for format {CHECKPOINT_FORMAT}: {how}",
+                path.display()
+            )
+        });
+        if committed != bytes {
+            let at = committed
+                .iter()
+                .zip(&bytes)
+                .take_while(|(a, b)| a == b)
+                .count();
+            panic!(
+                "the checkpoint layout changed but CHECKPOINT_FORMAT is still {CHECKPOINT_FORMAT} \
+                 (encoded {} bytes, committed {}, first difference at byte {at}): {how}",
+                bytes.len(),
+                committed.len()
+            );
+        }
+        // The committed bytes read back as the same checkpoint.
+        let back = Checkpoint::decode(&committed, &path).unwrap();
+        let cp = golden();
+        assert_eq!(back.format(), CHECKPOINT_FORMAT);
+        assert_eq!(
+            (
+                &back.launch,
+                &back.settings,
+                &back.recorder,
+                &back.master.frame
+            ),
+            (&cp.launch, &cp.settings, &cp.recorder, &cp.master.frame)
+        );
+        assert_eq!(back.timing, cp.timing);
     }
 
     #[test]

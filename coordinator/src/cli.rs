@@ -2,7 +2,8 @@
 //! [`RunRequest`], executed, and errors mapped to exit codes (2: bad input, 1: a fault
 //! while running, 130: interrupted after writing a checkpoint).
 
-use crate::app::{self, LaunchPlan, Outcome, RunRequest, Slaves};
+use crate::app::{self, Outcome, RunRequest};
+use crate::launch::{LaunchPlan, Slaves};
 use crate::record::outdir::OutputDir;
 use crate::supervise::SlaveCommand;
 use clap::{Args, Parser, Subcommand};

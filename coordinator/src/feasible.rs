@@ -5,7 +5,7 @@
 //! (The viscosity against the case's Mach number is checked by the spec itself,
 //! `shared::spec::MAX_GRID_REYNOLDS`, since the fluid executable needs it too.)
 
-use crate::app::Slaves;
+use crate::launch::Slaves;
 use crate::swimmer::NCOL;
 use shared::Spec;
 use std::time::Instant;
