@@ -169,10 +169,14 @@ pub fn execute_in_process<F: Slave + 'static, S: Slave + 'static>(
 }
 
 /// A failed fresh run leaves nothing, unless a checkpoint to resume from (then its work
-/// directory keeps the checkpoints and the results up to the failure).
+/// directory keeps the checkpoints, the results up to the failure and the reason).
 fn discard_unresumable(out: &OutputDir, fresh_work: bool, result: &Result<Outcome, AppError>) {
-    if result.is_err() && fresh_work && !out.has_checkpoint() {
-        let _ = std::fs::remove_dir_all(&out.work);
+    if let Err(e) = result {
+        if fresh_work && !out.has_checkpoint() {
+            let _ = std::fs::remove_dir_all(&out.work);
+        } else if out.work.exists() {
+            shared::files::record_failure(&out.work, &e.to_string());
+        }
     }
 }
 

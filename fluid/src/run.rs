@@ -1,6 +1,7 @@
 //! `fluid run`: the standalone mode. Moves the prescribed body of `[fluid.standalone]` through
-//! the fluid for the run's steps and writes, into a temporary folder beside the target that is
-//! renamed at the end (so a target folder is never half written):
+//! the fluid for the run's steps and writes into `<out>.partial`, renamed to `<out>` only when
+//! the run succeeds (a failed run leaves `<out>.partial` with the reason in `FAILED`; see
+//! [`shared::files`]):
 //! - `forces.csv`: step, time, total force (fx, fy, fz) on the body and moment (mx, my, mz)
 //!   about its reference point, every `run.output_interval` steps;
 //! - `fluid_NNNNNN.vti` (velocity, density, vorticity magnitude on the fine level; part 1 of
@@ -87,16 +88,16 @@ pub fn run_standalone(
     }
     let body = PrescribedBody::from_spec(spec);
     let mut solver = FluidSolver::from_spec(spec, &body.triangles, body.rest.len())?;
-    let name = out
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_else(|| "run".into());
-    let tmp = out.with_file_name(format!(".{name}.tmp-{}", std::process::id()));
-    std::fs::create_dir_all(&tmp).map_err(io_err(&tmp))?;
-    let result = run_into(spec, &body, &mut solver, &tmp, &mut progress);
-    // The folder is renamed even after a failure, so what was written can be inspected.
-    std::fs::rename(&tmp, out).map_err(io_err(out))?;
-    result
+    // A failed run keeps what it wrote in `<out>.partial`, with the reason, for inspection.
+    shared::files::publish_dir(
+        out,
+        false,
+        |dir| run_into(spec, &body, &mut solver, dir, &mut progress),
+        |source| RunError::Io {
+            path: out.to_path_buf(),
+            source,
+        },
+    )
 }
 
 fn run_into(

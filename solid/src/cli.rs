@@ -499,37 +499,11 @@ fn cmd_calibrate(a: CalibrateArgs) -> Result<(), Failure> {
     Ok(())
 }
 
-/// Writes a directory atomically: `fill` writes into a fresh temporary sibling, which then
-/// replaces `out` (an existing `out` is moved aside first and removed after).
+/// Publishes directory `out` by the workspace's one policy ([`shared::files::publish_dir`]):
+/// `fill` writes into `<out>.partial`, which replaces `out` only when complete; a failed
+/// `fill` leaves `<out>.partial` with its reason.
 pub fn write_dir(out: &Path, fill: impl FnOnce(&Path) -> anyhow::Result<()>) -> anyhow::Result<()> {
-    let parent = out
-        .parent()
-        .filter(|p| !p.as_os_str().is_empty())
-        .unwrap_or(Path::new("."));
-    std::fs::create_dir_all(parent)
-        .with_context(|| format!("{}: cannot create", parent.display()))?;
-    let name = out
-        .file_name()
-        .with_context(|| format!("{}: not a directory name", out.display()))?
-        .to_string_lossy()
-        .to_string();
-    let tmp = parent.join(format!(".{name}.tmp-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&tmp);
-    std::fs::create_dir(&tmp).with_context(|| format!("{}: cannot create", tmp.display()))?;
-    if let Err(e) = fill(&tmp) {
-        let _ = std::fs::remove_dir_all(&tmp);
-        return Err(e);
-    }
-    let old = parent.join(format!(".{name}.old-{}", std::process::id()));
-    let had_old = out.exists();
-    if had_old {
-        std::fs::rename(out, &old).with_context(|| format!("{}: cannot replace", out.display()))?;
-    }
-    std::fs::rename(&tmp, out).with_context(|| format!("{}: cannot write", out.display()))?;
-    if had_old {
-        let _ = std::fs::remove_dir_all(&old);
-    }
-    Ok(())
+    shared::files::publish_dir(out, true, fill, anyhow::Error::from)
 }
 
 /// `id,x0,y0,z0,x,y,z` for every node.

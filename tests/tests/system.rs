@@ -293,6 +293,11 @@ fn fault(role: &str, signal: &str) {
         "no checkpoint kept: {err}"
     );
     assert!(work.join("timeseries.csv").exists());
+    let reason = std::fs::read_to_string(work.join(shared::files::FAILURE_FILE)).unwrap();
+    assert!(
+        reason.contains(expected),
+        "the work directory keeps the reason: {reason}"
+    );
     assert!(err.contains("coordinator resume"), "{err}");
     assert_nothing_left(&id);
 

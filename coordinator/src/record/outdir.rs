@@ -1,6 +1,9 @@
-//! The output directory is published atomically: everything is written into `<DIR>.partial`
-//! (which also holds checkpoints while the run goes on) and renamed to `<DIR>` at the end, so
-//! `<DIR>` either does not exist or is complete.
+//! The output directory is published by the workspace's one policy ([`shared::files`]):
+//! everything is written into `<DIR>.partial` (which also holds checkpoints while the run goes
+//! on) and renamed to `<DIR>` at the end, so `<DIR>` either does not exist or is complete. A
+//! failed run that can be resumed keeps `<DIR>.partial`, with the reason in
+//! [`shared::files::FAILURE_FILE`]; one that cannot is removed (`crate::app`), so a rerun is
+//! not refused.
 
 use std::path::{Path, PathBuf};
 
@@ -22,11 +25,9 @@ pub struct OutputDir {
 impl OutputDir {
     /// The pair for `target`.
     pub fn new(target: &Path) -> OutputDir {
-        let mut work = target.as_os_str().to_owned();
-        work.push(".partial");
         OutputDir {
             target: target.to_path_buf(),
-            work: PathBuf::from(work),
+            work: shared::files::partial_path(target),
         }
     }
 
@@ -65,6 +66,6 @@ impl OutputDir {
                 std::fs::remove_file(f)?;
             }
         }
-        std::fs::rename(&self.work, &self.target)
+        shared::files::publish(&self.work, &self.target, false)
     }
 }

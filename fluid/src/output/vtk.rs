@@ -309,28 +309,16 @@ fn write_blocks(path: &Path, xml: &str, blocks: &[Block]) -> Result<(), VtkWrite
     })
 }
 
-/// Writes through `fill` into `path.tmp`, then renames onto `path`.
+/// Writes through `fill` by the workspace's atomic-file policy
+/// ([`shared::files::write_atomic_with`]: `path.tmp`, fsync, rename).
 fn atomic_write(
     path: &Path,
     fill: impl FnOnce(&mut BufWriter<File>) -> io::Result<()>,
 ) -> Result<(), VtkWriteError> {
-    let err = |source| VtkWriteError::Io {
+    shared::files::write_atomic_with(path, fill).map_err(|source| VtkWriteError::Io {
         path: path.to_path_buf(),
         source,
-    };
-    let mut tmp = path.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
-    let result = (|| {
-        let mut out = BufWriter::new(File::create(&tmp)?);
-        fill(&mut out)?;
-        out.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result.map_err(err)
+    })
 }
 
 fn escape_attr(s: &str) -> String {
