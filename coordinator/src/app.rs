@@ -337,6 +337,7 @@ fn drive<F: SlaveLink, S: SlaveLink>(
     let earlier_wall = req.resume.as_ref().map_or(0.0, |cp| cp.timing.wall_s);
     let spec = &req.spec;
     let period = spec.actuation.period;
+    // The outer loop, stages L1–L6 of docs/ARCHITECTURE.md. L1: set up, or resume.
     let mesh = master.set_up()?.clone();
     master.set_force_average(req.settings.force_average);
     let mut recorder = match &req.resume {
@@ -405,8 +406,10 @@ fn drive<F: SlaveLink, S: SlaveLink>(
                 step,
             });
         }
+        // L2: one coupled step (stages 1–5).
         master.step()?;
         let done = master.steps_done();
+        // L3: record.
         recorder.record(
             done,
             master.surface(),
@@ -427,6 +430,7 @@ fn drive<F: SlaveLink, S: SlaveLink>(
         } else {
             f64::NAN
         };
+        // L4: follow the swimmer at period ends.
         if follows && done < total && crate::follow::is_shift_step(done, period_steps) {
             let grid_x = recorder.rows[done as usize - 1].values[col::CM_X];
             let dv = crate::follow::frame_shift(
@@ -441,6 +445,7 @@ fn drive<F: SlaveLink, S: SlaveLink>(
             master.shift_frame([dv, 0.0, 0.0])?;
         }
         progress.update(done, u, master.timing().fluid_mlups());
+        // L5: checkpoint on schedule (and above, on SIGINT).
         let due = done < total
             && match policy {
                 CheckpointPolicy::Every(k) => done.is_multiple_of(k),
@@ -453,6 +458,7 @@ fn drive<F: SlaveLink, S: SlaveLink>(
             schedule.written(started);
         }
     }
+    // L6: end both slaves, write the summary, publish the output directory.
     progress.finish();
     master.terminate()?;
     let timing = master.timing();

@@ -1,14 +1,20 @@
-//! The master algorithm (docs/method.md §4), over any two [`SlaveLink`]s:
+//! The master algorithm (docs/method.md §4), over any two [`SlaveLink`]s. The numbers are
+//! the stages of docs/ARCHITECTURE.md, which follows one coupled step into the slaves:
 //!
-//! 1. set-up: the solid defines the surface mesh and its substep count, which must equal the
-//!    spec's `run.substeps` (8 by default) or the solid is refused; the fluid receives the mesh;
-//! 2. each step n: the fluid takes the surface state S_n and returns nodal forces F_n;
-//! 3. the solid takes F_n (or ½ (F_n + F_{n−1}) with [`Master::set_force_average`]), must
-//!    report exactly `substeps` substeps, and returns S_{n+1};
-//! 4. between steps, on request ([`Master::shift_frame`]): both slaves and the surface state
-//!    the master holds move into a frame moving at +dv (velocities v − dv, positions kept), and
-//!    the master accumulates the frame's velocity V = Σ dv and displacement X = Σ V per step
-//!    relative to the run's initial (lab) frame.
+//! - L1, set-up ([`Master::set_up`]): the solid defines the surface mesh and its substep
+//!   count, which must equal the spec's `run.substeps` (8 by default) or the solid is refused;
+//!   the fluid receives the mesh;
+//! - one coupled step n ([`Master::step`]), stage L2:
+//!   1. the fluid takes the surface state S_n;
+//!   2. (the fluid steps, in its own process);
+//!   3. it returns nodal forces F_n;
+//!   4. the solid takes F_n (or ½ (F_n + F_{n−1}) with [`Master::set_force_average`]), must
+//!      report exactly `substeps` substeps, and returns S_{n+1};
+//!   5. the master keeps S_{n+1} and advances the frame's displacement;
+//! - L4, between steps, on request ([`Master::shift_frame`]): both slaves and the surface
+//!   state the master holds move into a frame moving at +dv (velocities v − dv, positions
+//!   kept), and the master accumulates the frame's velocity V = Σ dv and displacement X = Σ V
+//!   per step relative to the run's initial (lab) frame.
 //!
 //! The master owns its buffers, so a step allocates nothing; it times each call and splits
 //! the round trip into the model's own compute time and transport.
@@ -221,7 +227,7 @@ impl<F: SlaveLink, S: SlaveLink> Master<F, S> {
         Ok(self.mesh.insert(mesh))
     }
 
-    /// One coupled step (stages 2–3 of the module doc); afterwards [`Master::surface`],
+    /// One coupled step (stages 1–5 of the module doc and docs/ARCHITECTURE.md); afterwards [`Master::surface`],
     /// [`Master::fluid_output`] and [`Master::solid_output`] describe it.
     pub fn step(&mut self) -> Result<(), MasterError> {
         let step = self.step;

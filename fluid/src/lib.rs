@@ -23,13 +23,16 @@
 //! lower corner; fine node j at `fine_offset + j + ½`); forces are momentum per fluid step.
 //!
 //! # One fluid step ([`solver::SurfaceSolver::step`])
-//! 1. find the lattice links the surface cuts at its new position ([`surface`]);
-//! 2. refill nodes the surface swept over since the last step ([`boundary`]);
-//! 3. with two levels, exchange the interface and step the coarse level every other fine step
-//!    ([`refinement`]);
-//! 4. stream–collide every fine node, halo sync inside ([`kernel::aa`], [`halo`]);
-//! 5. bounce back on cut links and accumulate nodal forces ([`boundary`]);
-//! 6. every `check_interval` steps, stop on NaN or Mach > 0.3 ([`safety`]).
+//! Stage 2 of the coupled step in docs/ARCHITECTURE.md; the same numbers there and in the code:
+//! - 2.1 find the lattice links the surface cuts at its new position ([`surface`]);
+//! - 2.2 refill nodes the surface swept over since the last step ([`boundary`]);
+//! - 2.3 with two levels, the interface work before the fine kernel: explode, and the coarse
+//!   step every other fine step ([`refinement::Refinement::before_fine`]);
+//! - 2.4 stream–collide every fine node, halo sync inside ([`kernel::aa`], [`halo`]);
+//! - 2.5 bounce back on cut links and accumulate nodal forces ([`boundary`]);
+//! - 2.6 with two levels, the interface work after it: ghost populations, coalesce, restrict
+//!   ([`refinement::Refinement::after_fine`]);
+//! - 2.7 every `check_interval` steps, stop on NaN or Mach > 0.3 ([`safety`]).
 
 pub mod api;
 pub mod bandwidth;

@@ -276,8 +276,9 @@ impl<T: Real> SurfaceSolver<T> {
     }
 
     /// One fluid step with the surface at `positions` moving at `velocities` (caller's frame,
-    /// fine lattice units): refill swept nodes → find cut links → stream-collide → bounce-back
-    /// and momentum exchange. Returns the force of the fluid on each surface node.
+    /// fine lattice units): find cut links → refill swept nodes → stream-collide → bounce-back
+    /// and momentum exchange (stages 2.1–2.7 of docs/ARCHITECTURE.md, numbered below). Returns
+    /// the force of the fluid on each surface node.
     pub fn step(
         &mut self,
         positions: &[[f64; 3]],
@@ -310,7 +311,7 @@ impl<T: Real> SurfaceSolver<T> {
         for f in self.forces.iter_mut() {
             *f = [0.0; 3];
         }
-        // 1. Links cut by the surface at its new position (kept when the surface did not move).
+        // 2.1 Links cut by the surface at its new position (kept when the surface did not move).
         self.link_changes = (0, 0);
         if !self.crossings_valid || self.previous.as_deref() != Some(&self.local[..]) {
             let had = self.crossings_valid;
@@ -338,7 +339,7 @@ impl<T: Real> SurfaceSolver<T> {
                 *a = a.saturating_add(1);
             }
         }
-        // 2. Nodes that changed side since the last step get the new side's fluid.
+        // 2.2 Nodes that changed side since the last step get the new side's fluid.
         self.last_refilled = match &self.previous {
             Some(old) => refill_swept_nodes(
                 &mut self.level,
@@ -361,13 +362,14 @@ impl<T: Real> SurfaceSolver<T> {
                 refill_force[a] += f[a];
             }
         }
-        // 3. Collide and stream every node (periodic halo inside); with two levels the coarse
-        //    level steps every other fine step and the interface is exchanged around it.
+        // 2.3 With two levels the coarse level steps every other fine step and the interface
+        //     is exchanged around the fine kernel (here and at 2.6).
         if let Some(r) = &mut self.refinement {
             r.before_fine(&self.level);
         }
+        // 2.4 Collide and stream every node (periodic halo inside).
         self.level.stream_collide();
-        // 4. Bounce-back on cut links, momentum exchange to the surface nodes.
+        // 2.5 Bounce-back on cut links, momentum exchange to the surface nodes.
         let old: &[Crossing] = if self.link_changes.0 > 0 {
             &self.old_crossings
         } else {
@@ -385,6 +387,7 @@ impl<T: Real> SurfaceSolver<T> {
             &self.weights,
         );
         self.force_parts = [refill_force, fresh];
+        // 2.6 The interface after the fine kernel.
         if let Some(r) = &mut self.refinement {
             r.after_fine(&mut self.level);
         }
@@ -392,6 +395,7 @@ impl<T: Real> SurfaceSolver<T> {
             Some(p) => p.copy_from_slice(&self.local),
             None => self.previous = Some(self.local.clone()),
         }
+        // 2.7 Stop on NaN or Mach > 0.3 every `check_every` steps.
         if self.check_every > 0 && self.level.steps().is_multiple_of(self.check_every) {
             safety::check_flow(&self.level, "fine", Region::All)?;
             if let Some(r) = &self.refinement {

@@ -291,7 +291,8 @@ impl Plate {
         }
     }
 
-    /// One substep of Δt_s (the numbered stages in the module doc).
+    /// One substep of Δt_s (the numbered stages in the module doc; 4.1–4.6 of the coupled step
+    /// in docs/ARCHITECTURE.md).
     pub fn substep(&mut self) {
         let dt = self.config.dt;
         integrate::half_kick(&mut self.state.vel, &self.state.acc, dt);

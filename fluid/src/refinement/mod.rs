@@ -32,7 +32,8 @@
 //!    coarse output; their mass is the fine level's and is not counted twice.
 //!
 //! Fine steps alternate between the two halves: `before_fine` / `after_fine` do 1–3 around the
-//! first fine step of a pair and 4–6 around the second.
+//! first fine step of a pair and 4–6 around the second (stages 2.3 and 2.6 of one fluid step;
+//! these six are R1–R6 in docs/ARCHITECTURE.md).
 //!
 //! The coupling costs O(interface): every node list and its population slots are worked out
 //! once ([`crate::nodes`]), each stage runs in parallel over interface cells, and only the
