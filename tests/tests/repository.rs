@@ -37,8 +37,15 @@ fn no_file_cites_a_document_outside_the_repository() {
     let mut hits = Vec::new();
     for f in &files {
         let text = std::fs::read_to_string(f).unwrap_or_default();
+        // `../shared/` from a folder below the root (docs/ linking to the `shared` crate)
+        // stays inside the repository; from the root it would leave it.
+        let inside =
+            f.parent().unwrap().join("../shared/Cargo.toml").exists() && f.parent() != Some(root);
         for (n, line) in text.lines().enumerate() {
-            if let Some(a) = absent.iter().find(|a| line.contains(a.as_str())) {
+            if let Some(a) = absent
+                .iter()
+                .find(|a| line.contains(a.as_str()) && !(inside && a.as_str() == absent[3]))
+            {
                 hits.push(format!("{}:{}: cites {a}", f.display(), n + 1));
             }
         }
