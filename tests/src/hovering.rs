@@ -43,7 +43,7 @@ impl Hovering {
         std::f64::consts::PI * self.a0() / self.period()
     }
 
-    /// `--set` values of the case. The [swimmer] keys only keep the (unused) lattice spring
+    /// `--set` values of the case. The `[swimmer]` keys only keep the (unused) lattice spring
     /// plate of the spec valid and inside the box; the rigid model takes its own geometry.
     pub fn sets(&self) -> Vec<String> {
         let (c, n) = (self.chord as f64, self.box_cells);

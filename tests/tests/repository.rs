@@ -37,10 +37,10 @@ fn no_file_cites_a_document_outside_the_repository() {
     let mut hits = Vec::new();
     for f in &files {
         let text = std::fs::read_to_string(f).unwrap_or_default();
-        // `../shared/` from a folder below the root (docs/ linking to the `shared` crate)
-        // stays inside the repository; from the root it would leave it.
-        let inside =
-            f.parent().unwrap().join("../shared/Cargo.toml").exists() && f.parent() != Some(root);
+        // The parent folder's `shared/`, cited from a folder below the root (docs/ linking to
+        // the `shared` crate), stays inside the repository; from the root it would leave it.
+        let dir = f.parent().unwrap();
+        let inside = dir != root && dir.join("..").join("shared").join("Cargo.toml").exists();
         for (n, line) in text.lines().enumerate() {
             if let Some(a) = absent
                 .iter()

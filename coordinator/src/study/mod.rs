@@ -1,6 +1,6 @@
-//! `coordinator study FILE --out DIR`: every case of a study file ([`file`]) run as an
+//! `coordinator study FILE --out DIR`: every case of a study file ([`mod@file`]) run as an
 //! ordinary coupled run — planned by the very code that plans `coordinator run` and
-//! `coordinator resume` ([`crate::cli::plan_command`]) and executed by [`crate::app::execute`]
+//! `coordinator resume` (`cli::plan_command`) and executed by [`crate::app::execute`]
 //! — in `DIR/cases/<case-id>/`, up to `--jobs` at a time, then the table ([`results`]) and
 //! the figures ([`figures`]). A study can be stopped at any moment and continued by the same
 //! command: a case whose `summary.json` is there is done (whichever machine ran it, as long as

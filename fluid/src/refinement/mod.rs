@@ -42,7 +42,7 @@
 //! them every coarse step (a full read of the fine level) changed no result. Their coarse
 //! values are left to drift and are never read: output takes them from the fine level
 //! ([`Refinement::coarse_macroscopic`]), diagnostics and mass skip them. The node-by-node
-//! version is kept as [`reference`] and a test holds this one to it bit for bit.
+//! version is kept as [`mod@reference`] and a test holds this one to it bit for bit.
 
 pub mod reference;
 
