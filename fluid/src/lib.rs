@@ -34,10 +34,6 @@
 //!   ([`refinement::Refinement::after_fine`]);
 //! - 2.7 every `check_interval` steps, stop on NaN or Mach > 0.3 ([`safety`]).
 
-// kernel/aa.rs (owned by the kernel work, not edited here) links its private `lanes` sibling;
-// the link resolves with --document-private-items, so only the public-docs lint is relaxed.
-#![allow(rustdoc::private_intra_doc_links)]
-
 pub mod api;
 pub mod bandwidth;
 pub mod bench;
