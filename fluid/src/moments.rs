@@ -262,12 +262,7 @@ type PlaneStats = ([f64; 3], f64, Option<([usize; 3], Unstable)>);
 
 /// One z plane of [`Level::field_stats`].
 #[inline(always)]
-fn plane_stats<T: Real>(
-    level: &Level<T>,
-    region: Region,
-    z: usize,
-    k: Limits,
-) -> PlaneStats {
+fn plane_stats<T: Real>(level: &Level<T>, region: Region, z: usize, k: Limits) -> PlaneStats {
     let [nx, ny, _] = level.dims();
     let raw = level.populations().raw();
     let mut p = [0.0; 3];
