@@ -31,6 +31,8 @@ fn main() {
 
 fn draw(h: &Hovering, run: &std::path::Path, out: &str) -> Result<(), Box<dyn std::error::Error>> {
     let ours = h.coefficients(run)?;
+    // Text layout needs font metrics; the embedded font needs no system font.
+    coordinator::study::figures::register_font()?;
     let root = SVGBackend::new(out, (900, 700)).into_drawing_area();
     root.fill(&WHITE)?;
     let panels = root.split_evenly((2, 1));
