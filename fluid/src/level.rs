@@ -107,11 +107,17 @@ impl<T: Real> Level<T> {
 
     /// One stream-collide step on every node (eqs. 11–12), halo handled around odd steps.
     pub fn stream_collide(&mut self) {
+        self.stream_collide_inside(0);
+    }
+
+    /// [`Level::stream_collide`], except that the nodes within `band` nodes of the level's faces
+    /// stream without colliding ([`aa::stream_collide_inside`]).
+    pub fn stream_collide_inside(&mut self, band: usize) {
         let odd = self.steps % 2 == 1;
         if odd {
             self.halo.fill(&mut self.pop);
         }
-        aa::stream_collide(&mut self.pop, &self.relax, odd);
+        aa::stream_collide_inside(&mut self.pop, &self.relax, odd, band);
         if odd {
             self.halo.fold(&mut self.pop);
         }

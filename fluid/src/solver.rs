@@ -367,8 +367,12 @@ impl<T: Real> SurfaceSolver<T> {
         if let Some(r) = &mut self.refinement {
             r.before_fine(&self.level);
         }
-        // 2.4 Collide and stream every node (periodic halo inside).
-        self.level.stream_collide();
+        // 2.4 Collide and stream every node (periodic halo inside; with two levels the ghosts
+        //     stream without colliding every second fine step).
+        match &self.refinement {
+            Some(r) => r.stream_collide_fine(&mut self.level),
+            None => self.level.stream_collide(),
+        }
         // 2.5 Bounce-back on cut links, momentum exchange to the surface nodes.
         let old: &[Crossing] = if self.link_changes.0 > 0 {
             &self.old_crossings

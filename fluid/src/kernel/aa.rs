@@ -11,7 +11,7 @@
 //! Every memory location an odd-step node reads is one only that node writes, so z planes run
 //! in parallel without races.
 
-use super::lanes::{collide_lanes, Coefficients};
+use super::lanes::{collide_lanes, collide_lanes_where, stream_lanes, Coefficients};
 use crate::collision::Relaxation;
 use crate::field::Populations;
 use crate::lattice::{opposite, C, Q};
@@ -28,14 +28,27 @@ unsafe impl<T> Sync for SyncPtr<T> {}
 /// Runs one AA step on every interior node. `odd` selects the parity; an odd step needs the
 /// halo filled before and folded after (the caller does both).
 pub fn stream_collide<T: Real>(pop: &mut Populations<T>, relax: &Relaxation<T>, odd: bool) {
-    stream_collide_with(pop, relax, odd, Simd::detect());
+    stream_collide_with(pop, relax, odd, 0, Simd::detect());
 }
 
-/// [`stream_collide`] with the instruction set given (`simd` must be supported here).
+/// [`stream_collide`], except that the nodes within `band` nodes of a face of the block stream
+/// without colliding (f_i* = f_i): the refinement's ghost layers keep their pre-collision
+/// populations through an odd fine step this way, in the kernel's own sweep.
+pub fn stream_collide_inside<T: Real>(
+    pop: &mut Populations<T>,
+    relax: &Relaxation<T>,
+    odd: bool,
+    band: usize,
+) {
+    stream_collide_with(pop, relax, odd, band, Simd::detect());
+}
+
+/// [`stream_collide_inside`] with the instruction set given (`simd` must be supported here).
 fn stream_collide_with<T: Real>(
     pop: &mut Populations<T>,
     relax: &Relaxation<T>,
     odd: bool,
+    band: usize,
     simd: Simd,
 ) {
     let [nx, ny, nz] = pop.dims();
@@ -61,6 +74,15 @@ fn stream_collide_with<T: Real>(
         0 => n as isize,
         v if v == n as isize + 1 => 1,
         v => v,
+    };
+    // The x range of row (y, z) that collides (padded y, z).
+    let colliding = move |y: usize, z: usize| {
+        let inside = |v: usize, n: usize| v > band && v + band <= n;
+        if inside(y, ny) && inside(z, nz) {
+            (band.min(nx), nx.saturating_sub(band))
+        } else {
+            (0, 0)
+        }
     };
     (1..=nz).into_par_iter().for_each(move |z| {
         let base = base;
@@ -106,7 +128,7 @@ fn stream_collide_with<T: Real>(
                         *base.0.offset(to) = *base.0.offset(from);
                     }
                 }
-                simd.row(base.0, c0, nx, &src, &dst, &coeffs);
+                simd.row(base.0, c0, nx, colliding(y, z), &src, &dst, &coeffs);
                 if odd {
                     for &(from, to) in &fix_out {
                         *base.0.offset(to) = *base.0.offset(from);
@@ -153,6 +175,7 @@ impl Simd {
         base: *mut T,
         c0: usize,
         n: usize,
+        range: (usize, usize),
         src: &[isize; Q],
         dst: &[isize; Q],
         p: &Coefficients<T>,
@@ -161,15 +184,15 @@ impl Simd {
         unsafe {
             match (self, p.forced) {
                 #[cfg(target_arch = "x86_64")]
-                (Simd::Avx512, false) => row_avx512::<T, false>(base, c0, n, src, dst, p),
+                (Simd::Avx512, false) => row_avx512::<T, false>(base, c0, n, range, src, dst, p),
                 #[cfg(target_arch = "x86_64")]
-                (Simd::Avx512, true) => row_avx512::<T, true>(base, c0, n, src, dst, p),
+                (Simd::Avx512, true) => row_avx512::<T, true>(base, c0, n, range, src, dst, p),
                 #[cfg(target_arch = "x86_64")]
-                (Simd::Avx2, false) => row_avx2::<T, false>(base, c0, n, src, dst, p),
+                (Simd::Avx2, false) => row_avx2::<T, false>(base, c0, n, range, src, dst, p),
                 #[cfg(target_arch = "x86_64")]
-                (Simd::Avx2, true) => row_avx2::<T, true>(base, c0, n, src, dst, p),
-                (_, false) => row_generic::<T, false>(base, c0, n, src, dst, p),
-                (_, true) => row_generic::<T, true>(base, c0, n, src, dst, p),
+                (Simd::Avx2, true) => row_avx2::<T, true>(base, c0, n, range, src, dst, p),
+                (_, false) => row_generic::<T, false>(base, c0, n, range, src, dst, p),
+                (_, true) => row_generic::<T, true>(base, c0, n, range, src, dst, p),
             }
         }
     }
@@ -186,6 +209,7 @@ unsafe fn row_avx512<T: Real, const F: bool>(
     base: *mut T,
     c0: usize,
     n: usize,
+    range: (usize, usize),
     src: &[isize; Q],
     dst: &[isize; Q],
     p: &Coefficients<T>,
@@ -194,9 +218,9 @@ unsafe fn row_avx512<T: Real, const F: bool>(
     // registers, so nothing spills.
     unsafe {
         if lanes_for::<T>(64) == 16 {
-            row_lanes::<T, 16, F>(base, c0, n, src, dst, p)
+            row_lanes::<T, 16, F>(base, c0, n, range, src, dst, p)
         } else {
-            row_lanes::<T, 8, F>(base, c0, n, src, dst, p)
+            row_lanes::<T, 8, F>(base, c0, n, range, src, dst, p)
         }
     }
 }
@@ -207,6 +231,7 @@ unsafe fn row_avx2<T: Real, const F: bool>(
     base: *mut T,
     c0: usize,
     n: usize,
+    range: (usize, usize),
     src: &[isize; Q],
     dst: &[isize; Q],
     p: &Coefficients<T>,
@@ -216,9 +241,9 @@ unsafe fn row_avx2<T: Real, const F: bool>(
     // than one register per quantity (f32 and f64) and 40 % faster than four (those spill).
     unsafe {
         if lanes_for::<T>(32) == 8 {
-            row_lanes::<T, 16, F>(base, c0, n, src, dst, p)
+            row_lanes::<T, 16, F>(base, c0, n, range, src, dst, p)
         } else {
-            row_lanes::<T, 8, F>(base, c0, n, src, dst, p)
+            row_lanes::<T, 8, F>(base, c0, n, range, src, dst, p)
         }
     }
 }
@@ -228,16 +253,18 @@ unsafe fn row_generic<T: Real, const F: bool>(
     base: *mut T,
     c0: usize,
     n: usize,
+    range: (usize, usize),
     src: &[isize; Q],
     dst: &[isize; Q],
     p: &Coefficients<T>,
 ) {
     // SAFETY: forwarded contract.
-    unsafe { row_lanes::<T, 4, F>(base, c0, n, src, dst, p) }
+    unsafe { row_lanes::<T, 4, F>(base, c0, n, range, src, dst, p) }
 }
 
 /// Collides and streams the `n` nodes of one row starting at padded cell `c0`: chunks of `N`
-/// nodes through [`collide_lanes`], then the tail in narrower chunks. `N` is at most 16.
+/// nodes through [`collide_lanes`], then the tail in narrower chunks. `N` is at most 16. Only
+/// the nodes `range.0 .. range.1` of the row collide; the others stream unchanged.
 ///
 /// # Safety
 /// `base` must point to the population arrays; for every `q` and `0 <= x < n`,
@@ -248,6 +275,7 @@ unsafe fn row_lanes<T: Real, const N: usize, const F: bool>(
     base: *mut T,
     c0: usize,
     n: usize,
+    range: (usize, usize),
     src: &[isize; Q],
     dst: &[isize; Q],
     p: &Coefficients<T>,
@@ -259,7 +287,7 @@ unsafe fn row_lanes<T: Real, const N: usize, const F: bool>(
             prefetch(base, src, at);
         }
         // SAFETY: nodes x .. x+N of the row, in bounds by the contract.
-        unsafe { collide_lanes::<T, N, F>(base, at, src, dst, p) };
+        unsafe { chunk::<T, N, F>(base, c0, x, range, src, dst, p) };
         x += N;
     }
     // The tail, n mod N < N nodes, in chunks of 8, 4, 2 and 1 (as many as fit): every chunk a
@@ -268,7 +296,7 @@ unsafe fn row_lanes<T: Real, const N: usize, const F: bool>(
         ($w:literal) => {
             if N > $w && n - x >= $w {
                 // SAFETY: nodes x .. x+w of the row, in bounds by the contract.
-                unsafe { collide_lanes::<T, $w, F>(base, (c0 + x) as isize, src, dst, p) };
+                unsafe { chunk::<T, $w, F>(base, c0, x, range, src, dst, p) };
                 x += $w;
             }
         };
@@ -278,6 +306,34 @@ unsafe fn row_lanes<T: Real, const N: usize, const F: bool>(
     tail!(2);
     tail!(1);
     debug_assert_eq!(x, n);
+}
+
+/// Nodes `x .. x + N` of the row at `c0`: those in `range` collide, the others only stream.
+///
+/// # Safety
+/// As [`row_lanes`], for these nodes.
+#[inline(always)]
+unsafe fn chunk<T: Real, const N: usize, const F: bool>(
+    base: *mut T,
+    c0: usize,
+    x: usize,
+    (lo, hi): (usize, usize),
+    src: &[isize; Q],
+    dst: &[isize; Q],
+    p: &Coefficients<T>,
+) {
+    let at = (c0 + x) as isize;
+    // SAFETY: forwarded contract.
+    unsafe {
+        if x >= lo && x + N <= hi {
+            collide_lanes::<T, N, F>(base, at, src, dst, p)
+        } else if x + N <= lo || x >= hi {
+            stream_lanes::<T, N>(base, at, src, dst)
+        } else {
+            let collides = std::array::from_fn(|l| x + l >= lo && x + l < hi);
+            collide_lanes_where::<T, N, F>(base, at, src, dst, p, collides)
+        }
+    }
 }
 
 /// How far ahead of the chunk being collided the row's lines are requested. The hardware
@@ -334,7 +390,7 @@ mod tests {
                 if odd {
                     halo.fill(&mut pop);
                 }
-                stream_collide_with(&mut pop, &relax, odd, simd);
+                stream_collide_with(&mut pop, &relax, odd, 0, simd);
                 if odd {
                     halo.fold(&mut pop);
                 }

@@ -156,6 +156,57 @@ pub unsafe fn collide_lanes<T: Real, const N: usize, const FORCED: bool>(
     }
 }
 
+/// [`collide_lanes`] where only the lanes with `collides[l]` collide; the others stream their
+/// populations unchanged (f_q* = f_q).
+///
+/// # Safety
+/// As [`collide_lanes`].
+#[inline(always)]
+pub unsafe fn collide_lanes_where<T: Real, const N: usize, const FORCED: bool>(
+    base: *mut T,
+    at: isize,
+    src: &[isize; Q],
+    dst: &[isize; Q],
+    p: &Coefficients<T>,
+    collides: [bool; N],
+) {
+    // SAFETY: in bounds by the contract.
+    let g: [Lanes<T, N>; Q] =
+        std::array::from_fn(|q| unsafe { Lanes::load(base.offset(src[q] + at)) });
+    let out = collide::<T, N, FORCED>(&g, p);
+    for ((o, gq), &d) in out.iter().zip(&g).zip(dst) {
+        let mut v = gq.0;
+        for ((v, c), &yes) in v.iter_mut().zip(o.0).zip(&collides) {
+            if yes {
+                *v = c;
+            }
+        }
+        // SAFETY: in bounds and unshared by the contract.
+        unsafe { Lanes(v).store(base.offset(d + at)) };
+    }
+}
+
+/// Streams `N` nodes without colliding them: f_q* = f_q, written where [`collide_lanes`]
+/// writes.
+///
+/// # Safety
+/// As [`collide_lanes`].
+#[inline(always)]
+pub unsafe fn stream_lanes<T: Real, const N: usize>(
+    base: *mut T,
+    at: isize,
+    src: &[isize; Q],
+    dst: &[isize; Q],
+) {
+    // SAFETY: in bounds by the contract; all loads before the first store.
+    let g: [Lanes<T, N>; Q] =
+        std::array::from_fn(|q| unsafe { Lanes::load(base.offset(src[q] + at)) });
+    for (o, &d) in g.iter().zip(dst) {
+        // SAFETY: in bounds and unshared by the contract.
+        unsafe { o.store(base.offset(d + at)) };
+    }
+}
+
 /// Eqs. 6–7 (with the Guo force of [`crate::collision`]) on `N` nodes, in the rearranged form
 /// of docs/method.md, "The kernel's form of the collision".
 #[inline(always)]

@@ -31,8 +31,8 @@
 //!    non-equilibrium flux scaled by 2τ_c/τ_f. They feed the interface cells' flux in 5 and the
 //!    coarse output; their mass is the fine level's and is not counted twice.
 //!
-//! Fine steps alternate between the two halves: `before_fine` / `after_fine` do 1–3 around the
-//! first fine step of a pair and 4–6 around the second (stages 2.3 and 2.6 of one fluid step;
+//! Fine steps alternate between the two halves: `before_fine` / `stream_collide_fine` /
+//! `after_fine` do 1–3 around the first fine step of a pair and 4–6 around the second (stages 2.3 and 2.6 of one fluid step;
 //! these six are R1–R6 in docs/ARCHITECTURE.md).
 //!
 //! The coupling costs O(interface): every node list and its population slots are worked out
@@ -57,6 +57,9 @@ use std::collections::HashMap;
 
 /// Interface cells per parallel task.
 const CELLS_PER_TASK: usize = 64;
+
+/// Fine layers of ghost cells on each face of the fine box.
+const GHOST_LAYERS: usize = 2;
 
 /// Per interface cell: which populations cross the fine box's faces.
 #[derive(Debug, Clone, Copy)]
@@ -294,7 +297,8 @@ impl<T: Real> Refinement<T> {
 
     /// Whether fine node `f` is a ghost node (outer two layers of the fine box).
     pub fn is_ghost(&self, f: [i64; 3]) -> bool {
-        (0..3).any(|a| f[a] < 2 || f[a] >= 2 * self.n[a] - 2)
+        let g = GHOST_LAYERS as i64;
+        (0..3).any(|a| f[a] < g || f[a] >= 2 * self.n[a] - g)
     }
 
     /// The fine level's active nodes (all but the two ghost layers), as a box.
@@ -370,20 +374,29 @@ impl<T: Real> Refinement<T> {
                 });
             // 2. coarse stream-collide.
             self.coarse.stream_collide();
-        } else {
-            // 4. ghosts keep their pre-collision populations through this step.
-            fine.gather_all(&self.ghosts, Slots::Incoming, &mut self.saved);
         }
+    }
+
+    /// The fine level's kernel. In the second fine step of a pair the ghosts keep their
+    /// pre-collision populations (4.): they stream without colliding, in the kernel's own sweep
+    /// (saving them before and writing them back after cost two scattered passes over them).
+    pub fn stream_collide_fine(&self, fine: &mut Level<T>) {
+        let band = if fine.steps().is_multiple_of(2) {
+            0
+        } else {
+            GHOST_LAYERS
+        };
+        fine.stream_collide_inside(band);
     }
 
     /// Work after the fine level's kernel (and its boundaries).
     pub fn after_fine(&mut self, fine: &mut Level<T>) {
-        // 3. (first half) the ghosts' post-collision populations are the exploded ones;
-        // 4. (second half) they are their own pre-collision ones.
-        fine.scatter_all(&self.ghosts, Slots::Post, &self.saved, |v| v);
         if fine.steps().is_multiple_of(2) {
             self.coalesce(fine);
             self.restrict(fine);
+        } else {
+            // 3. the ghosts' post-collision populations are the exploded ones.
+            fine.scatter_all(&self.ghosts, Slots::Post, &self.saved, |v| v);
         }
     }
 
@@ -619,7 +632,7 @@ impl<T: Real> TwoLevel<T> {
     /// One fine step (half a coarse step).
     pub fn step(&mut self) {
         self.refinement.before_fine(&self.fine);
-        self.fine.stream_collide();
+        self.refinement.stream_collide_fine(&mut self.fine);
         self.refinement.after_fine(&mut self.fine);
     }
 
@@ -668,15 +681,25 @@ mod tests {
             let mut deep_differs = false;
             for step in 0..10 {
                 fast.before_fine(&fine_a);
-                fine_a.stream_collide();
+                fast.stream_collide_fine(&mut fine_a);
                 fast.after_fine(&mut fine_a);
                 slow.before_fine(&fine_b);
                 fine_b.stream_collide();
                 slow.after_fine(&mut fine_b);
-                assert!(
-                    fine_a.populations().raw() == fine_b.populations().raw(),
-                    "fine level differs after step {step}"
-                );
+                // Every interior node's populations (the halo is scratch: the fast path's
+                // ghosts stream in the kernel, so what it leaves in the x halo differs).
+                for z in 0..fd[2] as i64 {
+                    for y in 0..fd[1] as i64 {
+                        for x in 0..fd[0] as i64 {
+                            assert!(
+                                fine_a.node_populations([x, y, z])
+                                    == fine_b.node_populations([x, y, z]),
+                                "fine level differs at {:?} after step {step}",
+                                [x, y, z]
+                            );
+                        }
+                    }
+                }
                 let [cx, cy, cz] = cd;
                 for z in 0..cz as i64 {
                     for y in 0..cy as i64 {
