@@ -170,6 +170,9 @@ impl Simd {
     /// # Safety
     /// As [`row_lanes`].
     #[inline]
+    // The row's parts are passed apart, as the row functions take them, so nothing is packed
+    // and unpacked per row.
+    #[allow(clippy::too_many_arguments)]
     unsafe fn row<T: Real>(
         self,
         base: *mut T,
