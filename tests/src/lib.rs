@@ -8,7 +8,10 @@
 //!   misbehave (slow steps, a wrong protocol version, a wrong substep count);
 //! - `coordinator-under-test`: the `coordinator` command line (the very same
 //!   `coordinator::cli::main_with_args`) built in this crate, so tests find it next to the
-//!   test-double slave whatever `cargo test` selection built them.
+//!   test-double slave whatever `cargo test` selection built them;
+//! - `embed-spring-plate` and `rigid-plunge-solid`: the extension-point examples of
+//!   `coordinator/examples/rust/` (a program embedding the coordinator with its own structural
+//!   model, a minimal slave executable), built here so the tests run them.
 
 use std::path::Path;
 use std::process::{Child, Command, Output, Stdio};

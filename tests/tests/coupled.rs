@@ -539,3 +539,35 @@ fn hovering_full_size_matches_li_and_eldredge() {
     assert_within(ours, li, 0.10, "Li et al. 2015");
     assert_within(ours, eldredge, 0.10, "Eldredge 2007");
 }
+
+/// The embedding example (`coordinator/examples/rust/embed_spring_plate.rs`: the real fluid
+/// with a spring-mounted plate of the program's own, through `app::execute_in_process`) runs
+/// a quarter period and publishes its results: the fluid pushes back (the force is finite and
+/// not zero), the plate's heave answers both its drive and that force (it leaves the start
+/// A0 and stays finite), and the summary names the program's model.
+#[test]
+fn embedded_structural_model_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("embedded");
+    let o = run_to_end(
+        env!("CARGO_BIN_EXE_embed-spring-plate"),
+        &["--out".into(), out.display().to_string()],
+    );
+    ok(&o, "embed-spring-plate");
+    let c = columns(&out);
+    assert_eq!(c["time"].len(), 100);
+    assert!(c["force_z"].iter().chain(&c["le_z"]).all(|v| v.is_finite()));
+    assert!(c["force_z"].iter().any(|f| f.abs() > 1e-6), "no force");
+    let heave = c["le_z"].iter().fold(0.0f64, |m, z| m.max((z - 1.2).abs()));
+    assert!(heave > 1e-3, "the plate did not move: {heave}");
+    assert_eq!(c["le_z"], c["te_z"], "a rigid plate heaves as one");
+    let summary: serde_json::Value =
+        serde_json::from_slice(&read(&out.join("summary.json"))).unwrap();
+    assert!(
+        summary["slaves"]["solid"]
+            .as_str()
+            .is_some_and(|s| s.contains("SpringPlate")),
+        "{}",
+        summary["slaves"]
+    );
+}

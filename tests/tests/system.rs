@@ -450,12 +450,26 @@ fn python_structural_model_plugs_in() {
         env!("CARGO_MANIFEST_DIR"),
         "/../coordinator/examples/python/rigid_plunge_solid.py"
     );
+    rigid_plunge_plugs_in("python", &format!("{python} {script}"));
+}
+
+/// The same model as a minimal slave executable in Rust
+/// (`coordinator/examples/rust/rigid_plunge_solid.rs`: a `Slave` served by
+/// `serve_from_env`) plugs in as the solid, checkpoints included.
+#[test]
+fn rust_slave_executable_plugs_in() {
+    rigid_plunge_plugs_in("rust-slave", env!("CARGO_BIN_EXE_rigid-plunge-solid"));
+}
+
+/// Runs the test-double fluid with `solid` (a command line) as the rigid plunging plate and
+/// checks the motion it reports: every node at A0 cos(2π t/τ), at rest in the lab frame.
+fn rigid_plunge_plugs_in(name: &str, solid: &str) {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("python");
-    let id = unique_run_id("python");
+    let out = dir.path().join(name);
+    let id = unique_run_id(name);
     let mut args = process_args(&out, &id, SHORT, "");
     let at = args.iter().position(|a| a == "--solid-cmd").unwrap();
-    args[at + 1] = format!("{python} {script} --tag {id}");
+    args[at + 1] = format!("{solid} --tag {id}");
     args.extend([
         "--checkpoint-every".into(),
         "0.5".into(),
