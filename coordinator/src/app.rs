@@ -15,6 +15,7 @@ use crate::supervise::SlaveCommand;
 use crate::swimmer::col;
 use crate::testing::{TestFluid, TestSolid};
 use crate::transport::{IpcSession, SlaveLink, ThreadSlave};
+use shared::exit::Classified;
 use shared::slave::{Role, Slave, SlaveError, SlaveFactory};
 use shared::Spec;
 use std::path::PathBuf;
@@ -75,13 +76,12 @@ pub enum AppError {
     Checkpoint(#[from] CheckpointError),
 }
 
-impl AppError {
-    /// 2 for bad input, 1 for faults while running.
-    pub fn exit_code(&self) -> i32 {
+impl Classified for AppError {
+    fn is_bad_input(&self) -> bool {
         match self {
-            AppError::BadInput(_) => 2,
-            AppError::Master(m) if m.is_bad_input() => 2,
-            _ => 1,
+            AppError::BadInput(_) => true,
+            AppError::Master(m) => m.is_bad_input(),
+            _ => false,
         }
     }
 }
@@ -546,7 +546,7 @@ mod tests {
         // The same request through `execute` cannot build the models itself.
         let again = request(dir.path().join("other"), slaves);
         let err = execute(again, &stop).unwrap_err();
-        assert_eq!(err.exit_code(), 2, "{err}");
+        assert_eq!(err.exit(), shared::exit::Exit::BadInput, "{err}");
         // And an existing output directory is refused before anything starts.
         let err = execute_in_process(
             &req,

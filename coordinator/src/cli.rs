@@ -1,12 +1,13 @@
 //! The `coordinator` command line: arguments parsed raw by clap, validated into a
-//! [`RunRequest`], executed, and errors mapped to exit codes (2: bad input, 1: a fault
-//! while running, 130: interrupted after writing a checkpoint).
+//! [`RunRequest`], executed, and errors mapped to exit codes ([`shared::exit::Exit`]: 2 bad
+//! input, 1 a fault while running, 130 interrupted after writing a checkpoint).
 
 use crate::app::{self, Outcome, RunRequest};
 use crate::launch::{LaunchPlan, Slaves};
 use crate::record::outdir::OutputDir;
 use crate::supervise::SlaveCommand;
 use clap::{Args, Parser, Subcommand};
+use shared::exit::{Classified, Exit};
 use shared::slave::Role;
 use shared::Spec;
 use std::path::PathBuf;
@@ -122,7 +123,7 @@ pub const DEFAULT_CASE: [&str; 12] = [
 pub const DEFAULT_TIMEOUT_S: f64 = 120.0;
 
 fn bad(msg: impl std::fmt::Display) -> (i32, String) {
-    (2, msg.to_string())
+    (Exit::BadInput.code(), msg.to_string())
 }
 
 fn run_id(args: &SlaveArgs) -> String {
@@ -285,7 +286,13 @@ where
         Ok(c) => c,
         Err(e) => {
             let _ = e.print();
-            return if e.use_stderr() { 2 } else { 0 };
+            // `--help` and `--version` print to stdout and succeed.
+            return if e.use_stderr() {
+                Exit::BadInput
+            } else {
+                Exit::Done
+            }
+            .code();
         }
     };
     let request = match cli.command {
@@ -296,11 +303,11 @@ where
             return match crate::picture::render(&a.dir, &a.steps) {
                 Ok(files) => {
                     files.iter().for_each(|f| println!("{}", f.display()));
-                    0
+                    Exit::Done.code()
                 }
                 Err(e) => {
                     eprintln!("coordinator: {e}");
-                    2
+                    Exit::BadInput.code()
                 }
             }
         }
@@ -316,7 +323,7 @@ where
         Ok(s) => s,
         Err(e) => {
             eprintln!("coordinator: {e}");
-            return 1;
+            return Exit::Failed.code();
         }
     };
     let out = OutputDir::new(&request.out);
@@ -332,18 +339,18 @@ where
                 }))
                 .unwrap_or_default()
             );
-            0
+            Exit::Done.code()
         }
         Ok(Outcome::Interrupted { checkpoint, step }) => {
             eprintln!(
                 "coordinator: interrupted after step {step}; checkpoint {}; continue with `coordinator resume DIR`",
                 checkpoint.display()
             );
-            130
+            Exit::Interrupted.code()
         }
         Err(e) => {
             eprintln!("coordinator: error: {e}");
-            if e.exit_code() != 2 && out.has_checkpoint() {
+            if !e.is_bad_input() && out.has_checkpoint() {
                 eprintln!(
                     "coordinator: the results so far and the last checkpoint are kept in {}; \
                      continue with `coordinator resume {}`",
@@ -351,7 +358,7 @@ where
                     out.target.display()
                 );
             }
-            e.exit_code()
+            e.exit().code()
         }
     }
 }

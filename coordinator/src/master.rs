@@ -21,6 +21,7 @@
 
 use crate::transport::SlaveLink;
 use serde::{Deserialize, Serialize};
+use shared::exit::Classified;
 use shared::slave::{Role, SlaveError, StepInput, StepOutput, SurfaceMesh};
 use std::time::{Duration, Instant};
 
@@ -57,10 +58,9 @@ pub enum MasterError {
     NoMesh,
 }
 
-impl MasterError {
-    /// Whether the error is the user's input (spec, model, command) rather than a fault
-    /// while running: the binary exits with code 2 for these.
-    pub fn is_bad_input(&self) -> bool {
+impl Classified for MasterError {
+    /// The user's input (spec, model, command) rather than a fault while running.
+    fn is_bad_input(&self) -> bool {
         match self {
             MasterError::Substeps { .. } | MasterError::FluidMesh | MasterError::NoMesh => true,
             MasterError::Slave { source, .. } => matches!(

@@ -1,11 +1,13 @@
 //! The `fluid` executable: a thin command line over the `fluid` library (`run`, `slave`,
-//! `bench`). Exit codes: 0 done, 1 the run failed (unstable flow, I/O, transport), 2 bad input
-//! (arguments, spec, grid too large, existing output folder, no service names for `slave`).
+//! `bench`). Exit codes ([`shared::exit::Exit`]): 0 done, 1 the run failed (unstable flow, I/O,
+//! transport), 2 bad input (arguments, spec, grid too large, existing output folder, no
+//! service names for `slave`).
 
 mod cli;
 
 use clap::Parser;
 use cli::{Cli, Command};
+use shared::exit::{Classified, Exit};
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
@@ -21,7 +23,7 @@ fn main() -> ExitCode {
                 Ok(s) => s,
                 Err(e) => {
                     eprintln!("fluid: {e}");
-                    return ExitCode::from(2);
+                    return Exit::BadInput.into();
                 }
             };
             let result = fluid::run::run_standalone(&spec, &out, |step, total| {
@@ -41,11 +43,11 @@ fn main() -> ExitCode {
                         summary.mlups,
                         out.display()
                     );
-                    ExitCode::SUCCESS
+                    Exit::Done.into()
                 }
                 Err(e) => {
                     eprintln!("fluid: {e}");
-                    ExitCode::from(if e.is_bad_input() { 2 } else { 1 })
+                    e.exit().into()
                 }
             }
         }
@@ -55,11 +57,10 @@ fn main() -> ExitCode {
             match shared::protocol::server::serve_from_env(shared::slave::Role::Fluid, |spec| {
                 fluid::slave::FluidSlave::new(spec, out)
             }) {
-                Ok(()) => ExitCode::SUCCESS,
+                Ok(()) => Exit::Done.into(),
                 Err(e) => {
                     eprintln!("fluid slave: {e}");
-                    let bad_input = matches!(e, shared::protocol::server::ServeError::NoPrefix);
-                    ExitCode::from(if bad_input { 2 } else { 1 })
+                    e.exit().into()
                 }
             }
         }
@@ -72,13 +73,13 @@ fn main() -> ExitCode {
         } => {
             if threads == 0 || reps == 0 {
                 eprintln!("fluid: --threads and --reps must be >= 1");
-                return ExitCode::from(2);
+                return Exit::BadInput.into();
             }
             let pool = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
                 Ok(p) => p,
                 Err(e) => {
                     eprintln!("fluid: cannot start {threads} threads: {e}");
-                    return ExitCode::from(1);
+                    return Exit::Failed.into();
                 }
             };
             let report = pool.install(|| fluid::bench::run(quick, reps, only.as_deref()));
@@ -115,7 +116,7 @@ fn main() -> ExitCode {
                     );
                 }
             }
-            ExitCode::SUCCESS
+            Exit::Done.into()
         }
     }
 }

@@ -42,9 +42,9 @@ pub enum RunError {
     },
 }
 
-impl RunError {
-    /// Whether the input (spec, grid, output path) is at fault rather than the run.
-    pub fn is_bad_input(&self) -> bool {
+impl shared::exit::Classified for RunError {
+    /// The input (spec, grid, output path) rather than the run.
+    fn is_bad_input(&self) -> bool {
         match self {
             RunError::Exists(_) => true,
             RunError::Fluid(e) => !matches!(e, FluidError::Unstable { .. }),

@@ -1,9 +1,11 @@
 //! Everything the fluid, solid and coordinator crates must agree on and that holds no solver
 //! physics: the swimmer spec (TOML, serde, validation, `--set` overrides), Sader's formula for
-//! the frequency ratio, the wire protocol and the slave trait.
+//! the frequency ratio, the wire protocol and the slave trait, and the exit codes of the
+//! executables.
 //!
 //! See `docs/SPEC.md` for every spec key and `docs/method.md` for the equations.
 
+pub mod exit;
 pub mod files;
 pub mod protocol;
 pub mod sader;

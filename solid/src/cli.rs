@@ -11,6 +11,7 @@ use crate::pipeline::Plate;
 use crate::statics;
 use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
+use shared::exit::{Classified, Exit};
 use shared::Spec;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -175,34 +176,31 @@ macro_rules! emit {
     }};
 }
 
-/// A failure and its exit code: 2 for bad input, 1 otherwise.
+/// A failure and how the command exits with it.
 struct Failure {
-    code: i32,
+    exit: Exit,
     error: anyhow::Error,
 }
 
 fn input(e: impl Into<anyhow::Error>) -> Failure {
     Failure {
-        code: 2,
+        exit: Exit::BadInput,
         error: e.into(),
     }
 }
 
 fn runtime(e: impl Into<anyhow::Error>) -> Failure {
     Failure {
-        code: 1,
+        exit: Exit::Failed,
         error: e.into(),
     }
 }
 
-fn classify(e: SolidError) -> Failure {
-    match e {
-        SolidError::Spec(_)
-        | SolidError::Lattice(_)
-        | SolidError::Loads { .. }
-        | SolidError::NotFinite { .. }
-        | SolidError::NodeCount { .. } => input(e),
-        _ => runtime(e),
+/// A classified error with its own exit.
+fn classify<E: Classified + Into<anyhow::Error>>(e: E) -> Failure {
+    Failure {
+        exit: e.exit(),
+        error: e.into(),
     }
 }
 
@@ -211,16 +209,21 @@ pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
-            let code = if e.use_stderr() { 2 } else { 0 };
+            // `--help` and `--version` print to stdout and succeed.
+            let exit = if e.use_stderr() {
+                Exit::BadInput
+            } else {
+                Exit::Done
+            };
             let _ = e.print();
-            return code;
+            return exit.code();
         }
     };
     match dispatch(cli) {
-        Ok(()) => 0,
+        Ok(()) => Exit::Done.code(),
         Err(f) => {
             eprintln!("solid: error: {:#}", f.error);
-            f.code
+            f.exit.code()
         }
     }
 }
@@ -563,8 +566,5 @@ fn cmd_slave(a: SlaveArgs) -> Result<(), Failure> {
             })
         }
     };
-    served.map_err(|e| match e {
-        shared::protocol::server::ServeError::NoPrefix => input(e),
-        other => runtime(other),
-    })
+    served.map_err(classify)
 }

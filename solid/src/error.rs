@@ -32,3 +32,13 @@ pub enum SolidError {
     #[error("the plate state became non-finite at substep {substep} (node {node}); lower run.substeps' Δt_s or the stiffness")]
     Unstable { substep: u64, node: usize },
 }
+
+impl shared::exit::Classified for SolidError {
+    /// What the caller gave (spec, lattice, loads, arrays); not the solve's own failures.
+    fn is_bad_input(&self) -> bool {
+        !matches!(
+            self,
+            SolidError::NoConvergence { .. } | SolidError::Unstable { .. }
+        )
+    }
+}

@@ -21,7 +21,7 @@
 //! reported in the grid frame, p(t) − X(t) and v(t) − V ([`MovingFrame`]); the power stays the
 //! lab-frame actuator power.
 
-use shared::protocol::{diag, DIAGNOSTIC_SLOTS};
+use crate::slave::{check_time, solid_set_up, SolidReport};
 use shared::slave::{
     MovingFrame, Role, SetUpReply, Slave, SlaveError, StepInput, StepOutput, SurfaceMesh,
 };
@@ -309,35 +309,19 @@ impl Slave for RigidSlave {
     }
 
     fn set_up(&mut self, mesh: Option<&SurfaceMesh>) -> Result<SetUpReply, SlaveError> {
-        if mesh.is_some() {
-            return Err(SlaveError::BadSetUp(
-                "the solid defines the mesh; it takes none".into(),
-            ));
-        }
-        let mut initial = vec![0.0; 6 * self.rest.len()];
-        self.surface(0.0, &mut initial);
-        Ok(SetUpReply {
-            mesh: Some(SurfaceMesh {
-                triangles: self.triangles.clone(),
-                initial,
-            }),
-            substeps: self.config.substeps,
-        })
+        solid_set_up(
+            mesh,
+            &self.triangles,
+            self.rest.len(),
+            self.config.substeps,
+            |initial| self.surface(0.0, initial),
+        )
     }
 
     fn do_step(&mut self, input: StepInput<'_>, output: &mut StepOutput) -> Result<(), SlaveError> {
         let n = self.rest.len();
         Role::Solid.check_step_lengths(n, &input, output)?;
-        let expected = self.steps as f64;
-        if (input.time - expected).abs() > 1e-6 * expected.max(1.0) {
-            return Err(SlaveError::Numerical {
-                step: input.step,
-                message: format!(
-                    "the coordinator's time {} is not the rigid plate's time {expected}",
-                    input.time
-                ),
-            });
-        }
+        check_time(&input, self.steps as f64, "rigid plate")?;
         // Power the actuator delivers against the held hydrodynamic forces, mean over the
         // substeps (eq. 44 with the whole plate prescribed).
         let m = self.config.substeps;
@@ -361,13 +345,13 @@ impl Slave for RigidSlave {
         }
         // output.data now holds the lab-frame state at t + 1.
         self.frame.apply(input.time + 1.0, &mut output.data);
-        output.substeps = m;
-        output.diagnostics = [0.0; DIAGNOSTIC_SLOTS];
-        output.diagnostics[diag::SOLID_INPUT_POWER] = power;
-        output.diagnostics[diag::SOLID_DRIVE_FORCE_X..diag::SOLID_DRIVE_FORCE_X + 3]
-            .copy_from_slice(&drive);
-        output.diagnostics[diag::SOLID_LEADING_EDGE_DISPLACEMENT] =
-            self.config.pose(input.time + 1.0).offset[1];
+        SolidReport {
+            substeps: m,
+            input_power: power,
+            drive_force: drive,
+            leading_edge_z: self.config.pose(input.time + 1.0).offset[1],
+        }
+        .fill(output);
         self.steps += 1;
         Ok(())
     }
@@ -422,6 +406,7 @@ impl Slave for RigidSlave {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use shared::protocol::diag;
 
     fn config() -> RigidConfig {
         let spec = Spec::from_overrides(&["actuation.period=400".into()]).unwrap();

@@ -55,6 +55,71 @@ impl PlateSlave {
     }
 }
 
+/// The set-up of a structural model ([`PlateSlave`], [`crate::rigid::RigidSlave`]): it
+/// defines the mesh and takes none; `surface` writes the initial state of its `nodes` nodes.
+pub(crate) fn solid_set_up(
+    mesh: Option<&SurfaceMesh>,
+    triangles: &[[u32; 3]],
+    nodes: usize,
+    substeps: u32,
+    surface: impl FnOnce(&mut [f64]),
+) -> Result<SetUpReply, SlaveError> {
+    if mesh.is_some() {
+        return Err(SlaveError::BadSetUp(
+            "the solid defines the mesh; it takes none".into(),
+        ));
+    }
+    let mut initial = vec![0.0; 6 * nodes];
+    surface(&mut initial);
+    Ok(SetUpReply {
+        mesh: Some(SurfaceMesh {
+            triangles: triangles.to_vec(),
+            initial,
+        }),
+        substeps,
+    })
+}
+
+/// Refuses a step whose time is not the model's own (`model` names it in the message): the
+/// two sides would drift apart silently.
+pub(crate) fn check_time(input: &StepInput<'_>, time: f64, model: &str) -> Result<(), SlaveError> {
+    if (input.time - time).abs() > 1e-6 * time.abs().max(1.0) {
+        return Err(SlaveError::Numerical {
+            step: input.step,
+            message: format!(
+                "the coordinator's time {} is not the {model}'s time {time}",
+                input.time
+            ),
+        });
+    }
+    Ok(())
+}
+
+/// What every structural model reports per step besides its surface
+/// ([`shared::protocol::diag`]'s solid slots).
+pub(crate) struct SolidReport {
+    /// Substeps taken.
+    pub substeps: u32,
+    /// Power the actuation delivers, mean over the substeps.
+    pub input_power: f64,
+    /// Force the actuation exerts at the leading edge, mean over the substeps.
+    pub drive_force: [f64; 3],
+    /// z displacement of the leading edge at the end of the step.
+    pub leading_edge_z: f64,
+}
+
+impl SolidReport {
+    /// Writes the report into `output` (its diagnostics entirely, and the substep count).
+    pub fn fill(&self, output: &mut StepOutput) {
+        output.substeps = self.substeps;
+        output.diagnostics = [0.0; shared::protocol::DIAGNOSTIC_SLOTS];
+        output.diagnostics[diag::SOLID_INPUT_POWER] = self.input_power;
+        output.diagnostics[diag::SOLID_DRIVE_FORCE_X..diag::SOLID_DRIVE_FORCE_X + 3]
+            .copy_from_slice(&self.drive_force);
+        output.diagnostics[diag::SOLID_LEADING_EDGE_DISPLACEMENT] = self.leading_edge_z;
+    }
+}
+
 fn bincode_config() -> bincode::config::Configuration {
     bincode::config::standard()
 }
@@ -65,35 +130,19 @@ impl Slave for PlateSlave {
     }
 
     fn set_up(&mut self, mesh: Option<&SurfaceMesh>) -> Result<SetUpReply, SlaveError> {
-        if mesh.is_some() {
-            return Err(SlaveError::BadSetUp(
-                "the solid defines the mesh; it takes none".into(),
-            ));
-        }
-        let mut initial = vec![0.0; 6 * self.plate.lattice().len()];
-        self.surface(&mut initial);
-        Ok(SetUpReply {
-            mesh: Some(SurfaceMesh {
-                triangles: self.plate.triangles().to_vec(),
-                initial,
-            }),
-            substeps: self.plate.config().substeps,
-        })
+        solid_set_up(
+            mesh,
+            self.plate.triangles(),
+            self.plate.lattice().len(),
+            self.plate.config().substeps,
+            |initial| self.surface(initial),
+        )
     }
 
     fn do_step(&mut self, input: StepInput<'_>, output: &mut StepOutput) -> Result<(), SlaveError> {
         let n = self.plate.lattice().len();
         Role::Solid.check_step_lengths(n, &input, output)?;
-        if (input.time - self.plate.time()).abs() > 1e-6 * input.time.abs().max(1.0) {
-            return Err(SlaveError::Numerical {
-                step: input.step,
-                message: format!(
-                    "the coordinator's time {} is not the solid's time {}",
-                    input.time,
-                    self.plate.time()
-                ),
-            });
-        }
+        check_time(&input, self.plate.time(), "solid")?;
         for (f, c) in self.forces.iter_mut().zip(input.data.chunks_exact(3)) {
             f.copy_from_slice(c);
         }
@@ -126,13 +175,13 @@ impl Slave for PlateSlave {
             });
         }
         self.surface(&mut output.data);
-        output.substeps = substeps;
-        output.diagnostics = [0.0; shared::protocol::DIAGNOSTIC_SLOTS];
-        output.diagnostics[diag::SOLID_INPUT_POWER] = power;
-        output.diagnostics[diag::SOLID_DRIVE_FORCE_X..diag::SOLID_DRIVE_FORCE_X + 3]
-            .copy_from_slice(&drive);
-        output.diagnostics[diag::SOLID_LEADING_EDGE_DISPLACEMENT] =
-            diagnostics::sample(&self.plate).le_z;
+        SolidReport {
+            substeps,
+            input_power: power,
+            drive_force: drive,
+            leading_edge_z: diagnostics::sample(&self.plate).le_z,
+        }
+        .fill(output);
         self.steps += 1;
         Ok(())
     }

@@ -238,12 +238,12 @@ fn main() {
         }
         Err(e) => {
             eprintln!("embed-spring-plate: {e}");
-            std::process::exit(e.exit_code());
+            std::process::exit(shared::exit::Classified::exit(&e).code());
         }
     }
 }
 
 fn fail(msg: &str) -> ! {
     eprintln!("embed-spring-plate: {msg}");
-    std::process::exit(2);
+    std::process::exit(shared::exit::Exit::BadInput.code());
 }

@@ -162,6 +162,6 @@ fn main() {
     // `--tag WORD` is ignored: it lets tests find the process by its command line.
     if let Err(e) = shared::protocol::server::serve_from_env(Role::Solid, RigidPlunge::new) {
         eprintln!("rigid-plunge-solid: {e}");
-        std::process::exit(1);
+        std::process::exit(shared::exit::Classified::exit(&e).code());
     }
 }

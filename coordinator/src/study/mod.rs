@@ -21,6 +21,7 @@ use file::{Base, Case, Study};
 use resolution::Resolution;
 use results::{CaseState, Row};
 use serde_json::Value;
+use shared::exit::{Classified, Exit};
 use std::collections::VecDeque;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
@@ -90,13 +91,9 @@ pub enum StudyError {
     Output(String),
 }
 
-impl StudyError {
-    /// 2 for bad input, 1 otherwise.
-    pub fn exit_code(&self) -> i32 {
-        match self {
-            StudyError::BadInput(_) => 2,
-            StudyError::Output(_) => 1,
-        }
+impl Classified for StudyError {
+    fn is_bad_input(&self) -> bool {
+        matches!(self, StudyError::BadInput(_))
     }
 }
 
@@ -668,21 +665,21 @@ fn share_cores(jobs: usize) {
 /// could not be written, 2 bad input, 130 interrupted).
 pub fn main(args: StudyArgs) -> i32 {
     match execute(&args) {
-        Ok(code) => code,
+        Ok(exit) => exit.code(),
         Err(e) => {
             eprintln!("coordinator: {e}");
-            e.exit_code()
+            e.exit().code()
         }
     }
 }
 
-fn execute(args: &StudyArgs) -> Result<i32, StudyError> {
+fn execute(args: &StudyArgs) -> Result<Exit, StudyError> {
     let plan = plan(args)?;
     if args.list {
         for (i, pc) in plan.cases.iter().enumerate() {
             println!("{i}\t{}\t{}", pc.case.id, pc.case.sets.join(" "));
         }
-        return Ok(0);
+        return Ok(Exit::Done);
     }
     if let Base::Inline(text) = &plan.study.base {
         std::fs::create_dir_all(&plan.out).map_err(|e| io(&plan.out, e))?;
@@ -692,12 +689,12 @@ fn execute(args: &StudyArgs) -> Result<i32, StudyError> {
     if args.emit_slurm {
         let path = slurm::write(&plan, args)?;
         println!("{}", path.display());
-        return Ok(0);
+        return Ok(Exit::Done);
     }
     if args.collect {
         let rows = write_results(&plan)?;
         print_counts(&plan, &rows);
-        return Ok(0);
+        return Ok(Exit::Done);
     }
     let which: Vec<usize> = match &args.case {
         Some(id) => vec![case_index(&plan, id)?],
@@ -723,7 +720,7 @@ fn execute(args: &StudyArgs) -> Result<i32, StudyError> {
             "coordinator: study interrupted; continue with the same command ({} finished now, {} before)",
             report.finished, report.skipped
         );
-        return Ok(130);
+        return Ok(Exit::Interrupted);
     }
     if !args.quiet {
         eprintln!(
@@ -733,7 +730,11 @@ fn execute(args: &StudyArgs) -> Result<i32, StudyError> {
             report.failed.len()
         );
     }
-    Ok(if report.failed.is_empty() { 0 } else { 1 })
+    Ok(if report.failed.is_empty() {
+        Exit::Done
+    } else {
+        Exit::Failed
+    })
 }
 
 fn print_counts(plan: &Plan, rows: &[Row]) {

@@ -64,6 +64,13 @@ pub enum ServeError {
     Orphaned,
 }
 
+impl crate::exit::Classified for ServeError {
+    /// Started by hand rather than by a coordinator: the caller's mistake.
+    fn is_bad_input(&self) -> bool {
+        matches!(self, ServeError::NoPrefix)
+    }
+}
+
 fn ipc<E: std::fmt::Debug>(what: &'static str) -> impl FnOnce(E) -> ServeError {
     move |e| ServeError::Ipc {
         what,

@@ -11,12 +11,6 @@ fn main() {
     let out = std::env::var_os(ENV_OUTPUT_DIR).map(std::path::PathBuf::from);
     if let Err(e) = serve_from_env(Role::Fluid, |spec| FluidSlave::new(spec, out)) {
         eprintln!("flexswim-fluid: {e}");
-        std::process::exit(
-            if matches!(e, shared::protocol::server::ServeError::NoPrefix) {
-                2
-            } else {
-                1
-            },
-        );
+        std::process::exit(shared::exit::Classified::exit(&e).code());
     }
 }

@@ -66,5 +66,5 @@ fn number(s: &str) -> u64 {
 
 fn fail(msg: &str) -> ! {
     eprintln!("flexswim-test-slave: {msg}");
-    std::process::exit(2);
+    std::process::exit(shared::exit::Exit::BadInput.code());
 }

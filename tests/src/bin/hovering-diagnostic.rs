@@ -17,7 +17,7 @@ fn main() {
     let a: Vec<String> = std::env::args().collect();
     if a.len() < 5 {
         eprintln!("usage: hovering-diagnostic CHORD BOX_CELLS PERIODS OUT.csv [--set K=V]...");
-        std::process::exit(2);
+        std::process::exit(shared::exit::Exit::BadInput.code());
     }
     let h = Hovering {
         chord: a[1].parse().expect("CHORD"),

@@ -10,12 +10,12 @@ fn main() {
     let a: Vec<String> = std::env::args().collect();
     if a.len() != 5 {
         eprintln!("usage: hovering-figure RUN_DIR CHORD BOX_CELLS OUT.svg");
-        std::process::exit(2);
+        std::process::exit(shared::exit::Exit::BadInput.code());
     }
     let num = |s: &str| {
         s.parse::<usize>().unwrap_or_else(|e| {
             eprintln!("hovering-figure: {s:?}: {e}");
-            std::process::exit(2)
+            std::process::exit(shared::exit::Exit::BadInput.code())
         })
     };
     let h = Hovering {
@@ -25,7 +25,7 @@ fn main() {
     };
     if let Err(e) = draw(&h, std::path::Path::new(&a[1]), &a[4]) {
         eprintln!("hovering-figure: {e}");
-        std::process::exit(1);
+        std::process::exit(shared::exit::Exit::Failed.code());
     }
 }
 
