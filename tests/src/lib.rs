@@ -1,6 +1,6 @@
 //! Cross-crate and multi-process system tests live in `tests/tests/`; this library only
 //! holds helpers they share (running the built binaries, unique run ids, process queries,
-//! comparing run directories).
+//! comparing run directories, the SIGKILL → resume scenario's steps).
 //!
 //! Binaries of this crate, used by the tests:
 //! - `flexswim-test-slave`: a TEST DOUBLE slave executable (the models of
@@ -13,7 +13,7 @@
 //!   `coordinator/examples/rust/` (a program embedding the coordinator with its own structural
 //!   model, a minimal slave executable), built here so the tests run them.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
@@ -70,6 +70,61 @@ pub fn assert_same_results(a: &Path, b: &Path) {
             b.display()
         );
     }
+}
+
+/// The work directory `DIR.partial` of the output directory `out`, where a run writes until
+/// it is complete.
+pub fn partial(out: &Path) -> PathBuf {
+    PathBuf::from(format!("{}.partial", out.display()))
+}
+
+/// `coordinator resume OUT --quiet --run-id RUN_ID` with the coordinator `program`, to the end.
+pub fn resume(program: &str, out: &Path, run_id: &str) -> Output {
+    run_to_end(
+        program,
+        &[
+            "resume".into(),
+            out.display().to_string(),
+            "--quiet".into(),
+            "--run-id".into(),
+            run_id.into(),
+        ],
+    )
+}
+
+/// The SIGKILL half of the kill → resume scenario: starts a coordinator session with
+/// `spawn`, waits up to `limit` for it to write a checkpoint into the work directory `work`
+/// (a new one, if a checkpoint is there already), lets it run `after` more, then SIGKILLs and
+/// reaps it.
+pub fn kill_after_checkpoint(
+    spawn: impl FnOnce() -> Child,
+    work: &Path,
+    limit: Duration,
+    after: Duration,
+) {
+    let written = || {
+        std::fs::metadata(work.join("checkpoint.bin"))
+            .and_then(|m| m.modified())
+            .ok()
+    };
+    let before = written();
+    let mut child = spawn();
+    assert!(
+        wait_until(limit, || written().is_some() && written() != before),
+        "no new checkpoint in {} within {limit:?}",
+        work.display()
+    );
+    std::thread::sleep(after);
+    send_signal(child.id(), "KILL");
+    child.wait().unwrap();
+}
+
+/// `summary.json` of `dir` without its wall-clock `timing`.
+pub fn summary_without_timing(dir: &Path) -> serde_json::Value {
+    let mut v: serde_json::Value = serde_json::from_slice(&read(&dir.join("summary.json")))
+        .unwrap_or_else(|e| panic!("{}/summary.json: {e}", dir.display()));
+    v.as_object_mut().unwrap().remove("timing");
+    v
 }
 
 /// Process ids whose full command line matches `pattern` (as `pgrep -f`).

@@ -12,12 +12,12 @@
 //! Cases are small (a periodic fine box of ~50 k nodes) so the file stays within the CI
 //! budget; the full-size hovering case is `#[ignore]`d with its command in docs/STUDIES.md.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Output;
 use std::time::Duration;
 use system_tests::{
-    assert_same_results, pgrep, read, run_to_end, send_signal, spawn_quiet, stderr_of,
-    unique_run_id, wait_until,
+    assert_same_results, kill_after_checkpoint, partial, pgrep, read, resume, run_to_end,
+    spawn_quiet, stderr_of, summary_without_timing, unique_run_id, wait_until,
 };
 
 const COORDINATOR: &str = env!("CARGO_BIN_EXE_coordinator-under-test");
@@ -164,7 +164,7 @@ fn real_run_killed_five_times_equals_uninterrupted() {
     // whatever the machine's speed.
     let whole = started.elapsed();
     let out = dir.path().join("killed");
-    let work = PathBuf::from(format!("{}.partial", out.display()));
+    let work = partial(&out);
     let mut seed: u64 = 0x5eed_2026;
     let mut next = || {
         // 64-bit LCG (Knuth's MMIX constants): reproducible moments without a dependency.
@@ -176,37 +176,21 @@ fn real_run_killed_five_times_equals_uninterrupted() {
     let mut kills = Vec::new();
     for k in 0..5 {
         let id = unique_run_id(&format!("five-{k}"));
-        let mut child = if k == 0 {
-            let mut a = args(&out, &id);
-            a.extend(["--checkpoint-every".into(), "0.25".into()]);
+        let session = || {
+            let a = if k == 0 {
+                let mut a = args(&out, &id);
+                a.extend(["--checkpoint-every".into(), "0.25".into()]);
+                a
+            } else {
+                let o = out.display().to_string();
+                ["resume", &o, "--quiet", "--run-id", &id]
+                    .map(String::from)
+                    .to_vec()
+            };
             spawn_quiet(COORDINATOR, &a)
-        } else {
-            spawn_quiet(
-                COORDINATOR,
-                &[
-                    "resume".into(),
-                    out.display().to_string(),
-                    "--quiet".into(),
-                    "--run-id".into(),
-                    id,
-                ],
-            )
         };
-        let written = || {
-            std::fs::metadata(work.join("checkpoint.bin"))
-                .and_then(|m| m.modified())
-                .ok()
-        };
-        let before = written();
-        assert!(
-            wait_until(Duration::from_secs(60), || written().is_some()
-                && written() != before),
-            "session {k} wrote no checkpoint"
-        );
         let moment = whole.mul_f64(0.02 + 0.06 * next());
-        std::thread::sleep(moment);
-        send_signal(child.id(), "KILL");
-        child.wait().unwrap();
+        kill_after_checkpoint(session, &work, Duration::from_secs(60), moment);
         kills.push(moment);
         assert!(
             !out.exists(),
@@ -221,23 +205,14 @@ fn real_run_killed_five_times_equals_uninterrupted() {
         );
     }
     eprintln!("killed {kills:?} after each session's first checkpoint");
-    let o = coordinator(&[
-        "resume".into(),
-        out.display().to_string(),
-        "--quiet".into(),
-        "--run-id".into(),
-        unique_run_id("five-last"),
-    ]);
+    let o = resume(COORDINATOR, &out, &unique_run_id("five-last"));
     ok(&o, "last resume");
     assert_same_results(&reference, &out);
     assert!(read(&reference.join("periods.csv")) == read(&out.join("periods.csv")));
-    let summary = |d: &Path| {
-        let mut v: serde_json::Value =
-            serde_json::from_slice(&read(&d.join("summary.json"))).unwrap();
-        v.as_object_mut().unwrap().remove("timing");
-        v
-    };
-    assert_eq!(summary(&reference), summary(&out));
+    assert_eq!(
+        summary_without_timing(&reference),
+        summary_without_timing(&out)
+    );
 }
 
 /// Momentum balance of the coupled system over 1000 steps, float64, periodic box, no body

@@ -11,12 +11,12 @@
 //! - bad input: exit 2, a message naming the problem, nothing left behind.
 
 use coordinator::transport::IpcSession;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Child, Command, Output};
 use std::time::{Duration, Instant};
 use system_tests::{
-    assert_same_results, cpu_ticks, pgrep, read, run_to_end, send_signal, spawn_quiet, stderr_of,
-    unique_run_id, wait_until,
+    assert_same_results, cpu_ticks, kill_after_checkpoint, partial, pgrep, read, run_to_end,
+    send_signal, spawn_quiet, stderr_of, summary_without_timing, unique_run_id, wait_until,
 };
 
 const COORDINATOR: &str = env!("CARGO_BIN_EXE_coordinator-under-test");
@@ -101,10 +101,6 @@ fn spawn_coordinator(args: &[String]) -> Child {
     spawn_quiet(COORDINATOR, args)
 }
 
-fn partial(out: &Path) -> PathBuf {
-    PathBuf::from(format!("{}.partial", out.display()))
-}
-
 /// Nothing of run `run_id` is left: no slave process, no iceoryx2 service.
 fn assert_nothing_left(run_id: &str) {
     let pattern = format!("--tag {run_id}( |$)");
@@ -175,26 +171,18 @@ fn resume_after_sigkill_equals_uninterrupted() {
     let id = unique_run_id("resume-kill");
     let mut args = process_args(&out, &id, MEDIUM, "--step-delay-ms 15");
     args.extend(["--checkpoint-every".into(), "0.25".into()]);
-    let mut child = spawn_coordinator(&args);
-    let checkpoint = partial(&out).join("checkpoint.bin");
-    assert!(
-        wait_until(Duration::from_secs(30), || checkpoint.exists()),
-        "no checkpoint appeared"
+    kill_after_checkpoint(
+        || spawn_coordinator(&args),
+        &partial(&out),
+        Duration::from_secs(30),
+        Duration::ZERO,
     );
-    send_signal(child.id(), "KILL");
-    child.wait().unwrap();
     assert!(!out.exists(), "a killed run must not publish its output");
     assert!(
         wait_until(Duration::from_secs(3), || slaves_of(&id, None).is_empty()),
         "the orphaned slaves did not exit"
     );
-    let o = coordinator(&[
-        "resume".into(),
-        out.display().to_string(),
-        "--quiet".into(),
-        "--run-id".into(),
-        unique_run_id("resume-continue"),
-    ]);
+    let o = resume(&out, "resume-continue");
     assert!(o.status.success(), "resume failed: {}", stderr_of(&o));
     assert!(!partial(&out).exists(), "the work directory is published");
     assert_same_results(&reference, &out);
@@ -223,13 +211,7 @@ fn sigint_checkpoints_and_resume_completes() {
     assert_eq!(status.code(), Some(130));
     assert!(partial(&out).join("checkpoint.bin").exists());
     assert_nothing_left(&id);
-    let o = coordinator(&[
-        "resume".into(),
-        out.display().to_string(),
-        "--quiet".into(),
-        "--run-id".into(),
-        unique_run_id("sigint-continue"),
-    ]);
+    let o = resume(&out, "sigint-continue");
     assert!(o.status.success(), "resume failed: {}", stderr_of(&o));
     assert_same_results(&reference, &out);
 }
@@ -600,21 +582,7 @@ fn steps_on_disk(dir: &Path) -> Vec<u64> {
 }
 
 fn resume(out: &Path, name: &str) -> Output {
-    coordinator(&[
-        "resume".into(),
-        out.display().to_string(),
-        "--quiet".into(),
-        "--run-id".into(),
-        unique_run_id(name),
-    ])
-}
-
-/// `summary.json` of `dir` without its wall-clock `timing`.
-fn summary_without_timing(dir: &Path) -> serde_json::Value {
-    let mut v: serde_json::Value =
-        serde_json::from_slice(&read(&dir.join("summary.json"))).unwrap();
-    v.as_object_mut().unwrap().remove("timing");
-    v
+    system_tests::resume(COORDINATOR, out, &unique_run_id(name))
 }
 
 /// Contract (issue 10): with default settings a SIGKILL leaves in `DIR.partial` the time
