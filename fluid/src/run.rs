@@ -2,8 +2,8 @@
 //! the fluid for the run's steps and writes into `<out>.partial`, renamed to `<out>` only when
 //! the run succeeds (a failed run leaves `<out>.partial` with the reason in `FAILED`; see
 //! [`shared::files`]):
-//! - `forces.csv`: step, time, total force (fx, fy, fz) on the body and moment (mx, my, mz)
-//!   about its reference point, every `run.output_interval` steps;
+//! - `forces.csv` (the `csv` crate): step, time, total force (fx, fy, fz) on the body and
+//!   moment (mx, my, mz) about its reference point, every `run.output_interval` steps;
 //! - `fluid_NNNNNN.vti` (velocity, density, vorticity magnitude on the fine level; part 1 of
 //!   `fluid.pvd`), with two levels also `coarse_NNNNNN.vti` (the coarse level, part 0), and
 //!   `surface_NNNNNN.vtp` (the mesh with nodal force and velocity) every `run.field_interval`
@@ -16,7 +16,6 @@ use crate::output::vtk::{self, ArrayData, DataArray, PolyData, PvdCollection, Vt
 use crate::standalone::PrescribedBody;
 use serde::Serialize;
 use shared::spec::Spec;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -110,8 +109,10 @@ fn run_into(
     let steps = spec.fluid.standalone_steps(spec);
     let csv_path = dir.join("forces.csv");
     let file = std::fs::File::create(&csv_path).map_err(io_err(&csv_path))?;
-    let mut csv = std::io::BufWriter::new(file);
-    writeln!(csv, "step,time,fx,fy,fz,mx,my,mz").map_err(io_err(&csv_path))?;
+    let csv_err = |e: csv::Error| io_err(&csv_path)(e.into());
+    let mut csv = csv::Writer::from_writer(file);
+    csv.write_record(["step", "time", "fx", "fy", "fz", "mx", "my", "mz"])
+        .map_err(csv_err)?;
     let (mut pos, mut vel, mut force_buf) = (Vec::new(), Vec::new(), Vec::new());
     let (mut fluid_pvd, mut surface_pvd) = (PvdCollection::new(), PvdCollection::new());
     let tail_from = steps - steps.div_ceil(10);
@@ -158,19 +159,10 @@ fn run_into(
             tail_n += 1;
         }
         if (n + 1) % spec.run.output_interval == 0 || n + 1 == steps {
-            writeln!(
-                csv,
-                "{},{},{:e},{:e},{:e},{:e},{:e},{:e}",
-                n + 1,
-                t + 1.0,
-                f[0],
-                f[1],
-                f[2],
-                m[0],
-                m[1],
-                m[2]
-            )
-            .map_err(io_err(&csv_path))?;
+            let (step, time) = ((n + 1).to_string(), (t + 1.0).to_string());
+            let fm = [f[0], f[1], f[2], m[0], m[1], m[2]].map(|v| format!("{v:e}"));
+            csv.write_record([step, time].iter().chain(&fm))
+                .map_err(csv_err)?;
             progress(n + 1, steps);
         }
     }

@@ -13,7 +13,6 @@ use anyhow::Context;
 use clap::{Args, Parser, Subcommand};
 use shared::exit::{Classified, Exit};
 use shared::Spec;
-use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -332,34 +331,56 @@ fn cmd_run(a: RunArgs) -> Result<(), Failure> {
         LoadSeries::parse(&text, &a.loads, n).map_err(classify)?
     };
     let every = spec.run.output_interval;
-    let mut ts = String::from(
-        "step,time,le_fx,le_fy,le_fz,le_power,moment_power,le_z,te_x,te_z,te_angle,com_x,com_y,com_z,ext_fx,ext_fy,ext_fz,ext_mx,ext_my,ext_mz\n",
-    );
+    let mut ts = CsvText::new(&[
+        "step",
+        "time",
+        "le_fx",
+        "le_fy",
+        "le_fz",
+        "le_power",
+        "moment_power",
+        "le_z",
+        "te_x",
+        "te_z",
+        "te_angle",
+        "com_x",
+        "com_y",
+        "com_z",
+        "ext_fx",
+        "ext_fy",
+        "ext_fz",
+        "ext_mx",
+        "ext_my",
+        "ext_mz",
+    ]);
     let mut frame = usize::MAX;
-    let row = |ts: &mut String, step: u64, p: &Plate| {
+    let row = |ts: &mut CsvText, step: u64, p: &Plate| {
         let s = diagnostics::sample(p);
-        let _ = writeln!(
-            ts,
-            "{step},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},{}",
-            s.time,
-            s.le_force[0],
-            s.le_force[1],
-            s.le_force[2],
-            s.le_power,
-            s.moment_power,
-            s.le_z,
-            s.te[0],
-            s.te[1],
-            s.te_angle,
-            s.com[0],
-            s.com[1],
-            s.com[2],
-            s.ext_force[0],
-            s.ext_force[1],
-            s.ext_force[2],
-            s.ext_moment[0],
-            s.ext_moment[1],
-            s.ext_moment[2]
+        ts.row(
+            std::iter::once(step.to_string()).chain(
+                [
+                    s.time,
+                    s.le_force[0],
+                    s.le_force[1],
+                    s.le_force[2],
+                    s.le_power,
+                    s.moment_power,
+                    s.le_z,
+                    s.te[0],
+                    s.te[1],
+                    s.te_angle,
+                    s.com[0],
+                    s.com[1],
+                    s.com[2],
+                    s.ext_force[0],
+                    s.ext_force[1],
+                    s.ext_force[2],
+                    s.ext_moment[0],
+                    s.ext_moment[1],
+                    s.ext_moment[2],
+                ]
+                .map(|v| v.to_string()),
+            ),
         );
     };
     row(&mut ts, 0, &plate);
@@ -389,7 +410,7 @@ fn cmd_run(a: RunArgs) -> Result<(), Failure> {
         }
     }
     write_dir(&a.out, |dir| {
-        std::fs::write(dir.join("timeseries.csv"), &ts)?;
+        std::fs::write(dir.join("timeseries.csv"), ts.finish()?)?;
         std::fs::write(dir.join("nodes.csv"), nodes_csv(&plate))?;
         std::fs::write(dir.join("centreline.csv"), centreline_csv(&plate))?;
         std::fs::write(
@@ -509,9 +530,33 @@ pub fn write_dir(out: &Path, fill: impl FnOnce(&Path) -> anyhow::Result<()>) -> 
     shared::files::publish_dir(out, true, fill, anyhow::Error::from)
 }
 
+/// A CSV file built in memory with the `csv` crate; numbers go in as Rust's shortest
+/// round-trip `Display` form, so the file holds the exact values.
+struct CsvText(csv::Writer<Vec<u8>>);
+
+impl CsvText {
+    fn new(header: &[&str]) -> CsvText {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        w.write_record(header).expect("writing to memory");
+        CsvText(w)
+    }
+
+    fn row<S: AsRef<[u8]>>(&mut self, fields: impl IntoIterator<Item = S>) {
+        self.0.write_record(fields).expect("writing to memory");
+    }
+
+    fn finish(self) -> anyhow::Result<String> {
+        let bytes = self
+            .0
+            .into_inner()
+            .map_err(|e| anyhow::anyhow!("{}", e.error()))?;
+        Ok(String::from_utf8(bytes)?)
+    }
+}
+
 /// `id,x0,y0,z0,x,y,z` for every node.
 pub fn nodes_csv(plate: &Plate) -> String {
-    let mut s = String::from("id,x0,y0,z0,x,y,z\n");
+    let mut s = CsvText::new(&["id", "x0", "y0", "z0", "x", "y", "z"]);
     for (v, (r0, r)) in plate
         .lattice()
         .rest
@@ -519,26 +564,21 @@ pub fn nodes_csv(plate: &Plate) -> String {
         .zip(plate.positions())
         .enumerate()
     {
-        let _ = writeln!(
-            s,
-            "{v},{},{},{},{},{},{}",
-            r0[0], r0[1], r0[2], r[0], r[1], r[2]
-        );
+        s.row(std::iter::once(v.to_string()).chain(r0.iter().chain(r).map(f64::to_string)));
     }
-    s
+    s.finish().expect("numbers are UTF-8")
 }
 
 /// `node,x0,x,z,curvature,moment` along the centre line.
 pub fn centreline_csv(plate: &Plate) -> String {
-    let mut s = String::from("node,x0,x,z,curvature,moment\n");
+    let mut s = CsvText::new(&["node", "x0", "x", "z", "curvature", "moment"]);
     for p in diagnostics::centreline(plate) {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{}",
-            p.node, p.x0, p.x, p.z, p.curvature, p.moment
+        s.row(
+            std::iter::once(p.node.to_string())
+                .chain([p.x0, p.x, p.z, p.curvature, p.moment].map(|v| v.to_string())),
         );
     }
-    s
+    s.finish().expect("numbers are UTF-8")
 }
 
 fn cmd_slave(a: SlaveArgs) -> Result<(), Failure> {

@@ -10,14 +10,14 @@
 //! timing); and [`LiveFiles::sync`] (before each checkpoint) writes out and fsyncs the text
 //! files. A resumed run rewrites all three from the checkpoint's samples through the
 //! very same calls ([`LiveFiles::create`]), so the files continue without a gap or a
-//! duplicate line and equal an uninterrupted run's byte for byte.
+//! duplicate line and equal an uninterrupted run's byte for byte. The text files are written
+//! with the `csv` crate, whose buffer plays the part of a `BufWriter`.
 
 use super::mcap::McapStream;
 use super::summary::{measure_period, period_steps, PeriodMeasures};
 use super::Recorder;
 use shared::Spec;
 use std::fs::File;
-use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
 /// The time series file's name.
@@ -43,8 +43,8 @@ pub struct LiveError {
 /// The three files being written.
 pub struct LiveFiles {
     dir: PathBuf,
-    timeseries: BufWriter<File>,
-    periods: BufWriter<File>,
+    timeseries: csv::Writer<File>,
+    periods: csv::Writer<File>,
     mcap: McapStream,
     period_steps: usize,
     /// Samples already written (rows of the recorder).
@@ -81,7 +81,7 @@ pub const PERIOD_COLUMNS: [&str; 22] = [
     "frame_velocity_over_U0",
 ];
 
-fn period_line(m: &PeriodMeasures) -> String {
+fn write_period<W: std::io::Write>(w: &mut csv::Writer<W>, m: &PeriodMeasures) -> csv::Result<()> {
     let v = [
         m.u_over_u0,
         m.p_over_p0,
@@ -105,12 +105,11 @@ fn period_line(m: &PeriodMeasures) -> String {
         m.mean_moment_over_f0l[2],
         m.frame_velocity_over_u0,
     ];
-    let mut s = m.period.to_string();
+    w.write_field(m.period.to_string())?;
     for x in v {
-        s.push_str(&format!(",{x:?}"));
+        w.write_field(format!("{x:?}"))?;
     }
-    s.push('\n');
-    s
+    w.write_record(None::<&[u8]>)
 }
 
 impl LiveFiles {
@@ -126,13 +125,15 @@ impl LiveFiles {
         };
         let open = |name: &str| {
             File::create(dir.join(name))
-                .map(BufWriter::new)
+                .map(csv::Writer::from_writer)
                 .map_err(|e| err(name)(&e))
         };
         let mut timeseries = open(TIMESERIES)?;
         super::timeseries::write_header(&mut timeseries).map_err(|e| err(TIMESERIES)(&e))?;
         let mut periods = open(PERIODS)?;
-        writeln!(periods, "{}", PERIOD_COLUMNS.join(",")).map_err(|e| err(PERIODS)(&e))?;
+        periods
+            .write_record(PERIOD_COLUMNS)
+            .map_err(|e| err(PERIODS)(&e))?;
         let mcap = McapStream::create(&dir.join(RECORDING)).map_err(|e| err(RECORDING)(&e))?;
         let mut files = LiveFiles {
             dir: dir.to_path_buf(),
@@ -186,9 +187,7 @@ impl LiveFiles {
         self.write_frames_up_to(rec, row.step)?;
         if self.written.is_multiple_of(self.period_steps) {
             let m = measure_period(rec, spec, self.written / self.period_steps - 1);
-            self.periods
-                .write_all(period_line(&m).as_bytes())
-                .map_err(|e| self.error(PERIODS, &e))?;
+            write_period(&mut self.periods, &m).map_err(|e| self.error(PERIODS, &e))?;
             self.flush()?;
         }
         Ok(())
