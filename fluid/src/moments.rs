@@ -198,6 +198,22 @@ struct Limits {
     mach2: f64,
 }
 
+impl Limits {
+    /// ρu = j + F/2, u² and whether the node is stable (finite, Mach within the limit), from
+    /// its (δρ, j).
+    #[inline(always)]
+    fn node(&self, [d, jx, jy, jz]: [f64; 4]) -> ([f64; 3], f64, bool) {
+        let rho = 1.0 + d;
+        let m = [
+            jx + self.half_f[0],
+            jy + self.half_f[1],
+            jz + self.half_f[2],
+        ];
+        let u2 = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) / (rho * rho);
+        (m, u2, u2 <= self.mach2 && rho.is_finite())
+    }
+}
+
 /// Σ ρu, max u² and the instability flag over x in `a..b` of one row. The chunk nodes keep one
 /// partial sum per lane (added in x order within a lane, the lanes then in order), so the
 /// result is the same for any thread count; the arithmetic per node is whole-chunk, without
@@ -212,15 +228,13 @@ fn row_stats<T: Real>(src: &RowSource, raw: &[T], (a, b): (usize, usize), k: Lim
         umax2: 0.0,
         suspect: false,
     };
-    let one = |out: &mut RowStats, [d, jx, jy, jz]: [f64; 4]| {
-        let rho = 1.0 + d;
-        let m = [jx + k.half_f[0], jy + k.half_f[1], jz + k.half_f[2]];
+    let one = |out: &mut RowStats, moments: [f64; 4]| {
+        let (m, u2, stable) = k.node(moments);
         for (p, v) in out.momentum.iter_mut().zip(m) {
             *p += v;
         }
-        let u2 = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) / (rho * rho);
         out.umax2 = out.umax2.max(u2);
-        out.suspect |= !(u2 <= k.mach2 && rho.is_finite());
+        out.suspect |= !stable;
     };
     let nx = src.nx;
     let mut x = a;
@@ -228,18 +242,12 @@ fn row_stats<T: Real>(src: &RowSource, raw: &[T], (a, b): (usize, usize), k: Lim
         if x >= 1 && x + LANES < nx && x + LANES <= b {
             let c = src.chunk(raw, x);
             for l in 0..LANES {
-                let rho = 1.0 + c[0][l];
-                let m = [
-                    c[1][l] + k.half_f[0],
-                    c[2][l] + k.half_f[1],
-                    c[3][l] + k.half_f[2],
-                ];
+                let (m, u2, stable) = k.node([c[0][l], c[1][l], c[2][l], c[3][l]]);
                 for (p, v) in lane_p.iter_mut().zip(m) {
                     p[l] += v;
                 }
-                let u2 = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) / (rho * rho);
                 lane_u2[l] = lane_u2[l].max(u2);
-                lane_ok[l] &= u2 <= k.mach2 && rho.is_finite();
+                lane_ok[l] &= stable;
             }
             x += LANES;
         } else {
@@ -298,13 +306,11 @@ fn first_unstable_in_row<T: Real>(
     z: usize,
 ) -> Option<([usize; 3], Unstable)> {
     (a..b).find_map(|x| {
-        let [d, jx, jy, jz] = src.node(raw, x);
-        let rho = 1.0 + d;
-        let m = [jx + k.half_f[0], jy + k.half_f[1], jz + k.half_f[2]];
-        let u2 = (m[0] * m[0] + m[1] * m[1] + m[2] * m[2]) / (rho * rho);
-        if u2 <= k.mach2 && rho.is_finite() {
+        let moments = src.node(raw, x);
+        let (_, u2, stable) = k.node(moments);
+        if stable {
             None
-        } else if u2.is_finite() && rho.is_finite() {
+        } else if u2.is_finite() && (1.0 + moments[0]).is_finite() {
             Some(([x, y, z], Unstable::Mach(u2.sqrt() / CS)))
         } else {
             Some(([x, y, z], Unstable::NotFinite))
