@@ -134,13 +134,7 @@ fn rmw_lines(streams: &mut [&mut [f64]]) {
     let len = streams.iter().map(|s| s.len()).min().unwrap_or(0);
     for k in (0..len).step_by(8) {
         for s in streams.iter_mut() {
-            #[cfg(target_arch = "x86_64")]
-            {
-                use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-                let p = s.as_ptr().wrapping_add((k + AHEAD).min(len - 1));
-                // SAFETY: a prefetch reads nothing the program can observe; p is inside `s`.
-                unsafe { _mm_prefetch::<_MM_HINT_T0>(p as *const i8) };
-            }
+            crate::field::prefetch_line(s.as_ptr().wrapping_add(k + AHEAD));
             for v in &mut s[k..(k + 8).min(len)] {
                 *v = 0.999_999 * *v + 1e-9;
             }

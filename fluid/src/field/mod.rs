@@ -186,6 +186,19 @@ fn ask_for_huge_pages<T>(data: &[T]) {
     let _ = data;
 }
 
+/// Requests the cache line holding `p` (nothing where the target has no prefetch). A prefetch
+/// never faults and reads nothing the program can observe, so `p` may point anywhere.
+#[inline(always)]
+pub fn prefetch_line<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: see above; SSE is part of x86-64.
+    unsafe {
+        std::arch::x86_64::_mm_prefetch::<{ std::arch::x86_64::_MM_HINT_T0 }>(p as *const i8)
+    };
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
+}
+
 /// `v` wrapped into `0..d`. Callers are at most a box length outside, so two compares replace
 /// the division of `rem_euclid`, which had made index arithmetic the hottest code of a refined
 /// run.

@@ -348,18 +348,12 @@ const PREFETCH_BYTES: usize = 512;
 /// of an AA step and its stores hit the same lines, so the loads' lines are all it needs).
 #[inline(always)]
 fn prefetch<T: Real>(base: *mut T, src: &[isize; Q], at: isize) {
-    #[cfg(target_arch = "x86_64")]
+    let ahead = (PREFETCH_BYTES / T::BYTES) as isize;
     for &s in src {
-        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-        let ahead = (PREFETCH_BYTES / T::BYTES) as isize;
-        // A prefetch never faults, so running past the row (into the halo, padding or the next
-        // row) is harmless; wrapping_offset keeps the address arithmetic defined.
-        let p = base.wrapping_offset(s + at + ahead);
-        // SAFETY: prefetching reads no memory the program can observe.
-        unsafe { _mm_prefetch::<_MM_HINT_T0>(p as *const i8) };
+        // Running past the row (into the halo, padding or the next row) is harmless;
+        // wrapping_offset keeps the address arithmetic defined.
+        crate::field::prefetch_line(base.wrapping_offset(s + at + ahead));
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    let _ = (base, src, at);
 }
 
 #[cfg(test)]
