@@ -20,7 +20,7 @@ for rep in $(seq 1 "$reps"); do
     "$PEER_PYTHON" "$PEER_BENCH" --size 128x128x128 --pattern aa --variant simd --mode kernel \
         --threads 2 --precision float32,float64 --reps 1 --steps 60 |
         sed -n 's/^JSON //p' | sed "s/^{/{\"who\": \"lbmpy\", \"pair\": $rep, /" >> "$out"
-    target/release/fluid bench --json --only periodic_box --reps 1 --threads 2 |
+    target/release/fluid bench --json --only periodic_box,f32,f64 --reps 1 --threads 2 |
         python3 -c "import json,sys; r=json.load(sys.stdin); [print(json.dumps({'who':'flexswim','pair':$rep,'precision':c['precision'],'mlups':c['mlups'],'bandwidth_gbs':r['bandwidth_bytes_per_s']/1e9,'probe':r['bandwidth_probe']})) for c in r['cases']]" >> "$out"
 done
 python3 - "$out" <<'PY'

@@ -169,6 +169,9 @@ fn plan_run(args: RunArgs) -> Result<RunRequest, (i32, String)> {
     };
     let (spec, settings) =
         crate::settings::load(args.spec.as_deref(), defaults, &args.sets).map_err(bad)?;
+    for w in spec.warnings() {
+        eprintln!("coordinator: warning: {w}");
+    }
     if let Some(p) = args.checkpoint_every {
         if !(p.is_finite() && p >= 0.0) {
             return Err(bad(format!(

@@ -3,16 +3,21 @@
 
 use crate::error::FluidError;
 use crate::moments::Region;
+use crate::real::{F16c, F16s};
 use crate::solver::{LevelConfig, SolverState, SurfaceSolver};
 use shared::spec::{Precision, Spec};
 
-/// The fluid solver built from a spec: float32 or float64 storage.
+/// The fluid solver built from a spec: f32, f64 or one of the 16-bit storage formats.
 #[derive(Debug, Clone)]
 pub enum FluidSolver {
     /// Populations stored as f32 deviations.
     F32(SurfaceSolver<f32>),
     /// Populations stored as f64 deviations.
     F64(SurfaceSolver<f64>),
+    /// Populations stored as scaled IEEE binary16 deviations, computed in f32.
+    F16s(SurfaceSolver<F16s>),
+    /// Populations stored as 1-4-11 deviations, computed in f32.
+    F16c(SurfaceSolver<F16c>),
 }
 
 /// One level's fields on its nodes, x fastest, ready for output.
@@ -66,6 +71,8 @@ macro_rules! both {
         match $self {
             FluidSolver::F32($s) => $e,
             FluidSolver::F64($s) => $e,
+            FluidSolver::F16s($s) => $e,
+            FluidSolver::F16c($s) => $e,
         }
     };
 }
@@ -99,6 +106,12 @@ impl FluidSolver {
             }
             Precision::F64 => {
                 FluidSolver::F64(SurfaceSolver::with_config(&config, tris, node_count)?)
+            }
+            Precision::F16s => {
+                FluidSolver::F16s(SurfaceSolver::with_config(&config, tris, node_count)?)
+            }
+            Precision::F16c => {
+                FluidSolver::F16c(SurfaceSolver::with_config(&config, tris, node_count)?)
             }
         };
         both!(&mut solver, s => s.set_check_interval(f.check_interval));

@@ -1,7 +1,7 @@
 //! `fluid bench`: memory bandwidth and solver MLUPS measured in the same run, and the
 //! roofline fraction MLUPS / (bandwidth / (38 × bytes per population)).
 //!
-//! Cases, each in f32 and f64:
+//! Cases, each in f32, f64 and the two 16-bit storage formats (`f16s`, `f16c`):
 //! - `periodic_box`: the bulk kernel alone on a 128³ periodic box;
 //! - `plate_fine_box`: one periodic level (the seed's 200 × 100 × 150 fine box) with a
 //!   plunging plate, through `SurfaceSolver::step`;
@@ -12,13 +12,16 @@
 //!   plus coarse updates per fine step, and `ratio_to_periodic_box` divides it by the
 //!   periodic box's MLUPS of the same run and precision.
 //!
+//! Every case also reports `speedup_over_f32`: its MLUPS over the same case's f32 MLUPS of the
+//! same run (the 16-bit formats' gain).
+//!
 //! Machines here are shared and noisy, so every case is timed `reps` times, the cases
 //! interleaved (one round runs each case once), and medians are reported with the range.
 
 use crate::api::FluidSolver;
 use crate::bandwidth::{self, Bandwidth};
 use crate::level::Level;
-use crate::real::Real;
+use crate::real::{F16c, F16s, Stored};
 use crate::solver::SurfaceSolver;
 use crate::standalone::PrescribedBody;
 use serde::Serialize;
@@ -27,7 +30,7 @@ use std::time::Instant;
 
 /// Bytes the AA scheme moves per node update: each of the 19 populations read once and
 /// written once (the halo fill/fold of odd steps is not counted; it is < 3 % at 128³).
-pub fn bytes_per_update<T: Real>() -> usize {
+pub fn bytes_per_update<T: Stored>() -> usize {
     38 * T::BYTES
 }
 
@@ -65,7 +68,7 @@ const QUICK_TWO_LEVEL: [&str; 9] = [
 pub struct CaseResult {
     /// What was run.
     pub case: String,
-    /// `f32` or `f64`.
+    /// `f32`, `f64`, `f16s` or `f16c`.
     pub precision: String,
     /// Node counts (the fine level for two-level cases).
     pub cells: [usize; 3],
@@ -88,6 +91,8 @@ pub struct CaseResult {
     /// This case's median MLUPS over the periodic box's median of the same precision (`None`
     /// when `--only` left the periodic box out).
     pub ratio_to_periodic_box: Option<f64>,
+    /// This case's median MLUPS over the same case's f32 median (`None` without an f32 run).
+    pub speedup_over_f32: Option<f64>,
     /// Bytes of population storage the case streams through each step. Where this is below
     /// the last-level cache, part of the traffic is served from it and the fraction can
     /// exceed 1: the bandwidth probe's arrays are larger on purpose, so the denominator stays
@@ -124,9 +129,9 @@ trait Timed {
     fn run(&mut self, steps: u64) -> f64;
 }
 
-struct PeriodicBox<T: Real>(Level<T>);
+struct PeriodicBox<T: Stored>(Level<T>);
 
-impl<T: Real> Timed for PeriodicBox<T> {
+impl<T: Stored> Timed for PeriodicBox<T> {
     fn run(&mut self, steps: u64) -> f64 {
         let t = Instant::now();
         for _ in 0..steps {
@@ -161,12 +166,12 @@ impl Plunge {
     }
 }
 
-struct PlateBox<T: Real> {
+struct PlateBox<T: Stored> {
     solver: SurfaceSolver<T>,
     plunge: Plunge,
 }
 
-impl<T: Real> Timed for PlateBox<T> {
+impl<T: Stored> Timed for PlateBox<T> {
     fn run(&mut self, steps: u64) -> f64 {
         let t = Instant::now();
         for _ in 0..steps {
@@ -205,6 +210,36 @@ impl Timed for TwoLevelPlate {
     }
 }
 
+/// The cases `--only` keeps: a comma-separated list of case names and precisions; a case is
+/// kept when its name is listed (or none is) and its precision is listed (or none is).
+struct Selection {
+    cases: Vec<String>,
+    precisions: Vec<String>,
+}
+
+impl Selection {
+    fn parse(only: Option<&str>) -> Selection {
+        let terms: Vec<String> = only
+            .unwrap_or("")
+            .split(',')
+            .map(|t| t.trim().to_string())
+            .filter(|t| !t.is_empty())
+            .collect();
+        let is_precision = |t: &String| {
+            [f32::NAME, f64::NAME, F16s::NAME, F16c::NAME].contains(&t.as_str())
+        };
+        Selection {
+            precisions: terms.iter().filter(|t| is_precision(t)).cloned().collect(),
+            cases: terms.into_iter().filter(|t| !is_precision(t)).collect(),
+        }
+    }
+
+    fn keeps(&self, case: &str, precision: &str) -> bool {
+        (self.cases.is_empty() || self.cases.iter().any(|c| c == case))
+            && (self.precisions.is_empty() || self.precisions.iter().any(|p| p == precision))
+    }
+}
+
 fn spec_with(overrides: &[&str], precision: &str) -> Spec {
     let mut o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
     o.push(format!("fluid.precision=\"{precision}\""));
@@ -218,7 +253,7 @@ struct Case {
     seconds: Vec<f64>,
 }
 
-fn result<T: Real>(
+fn result<T: Stored>(
     name: &str,
     dims: [usize; 3],
     coarse: Option<[usize; 3]>,
@@ -241,11 +276,12 @@ fn result<T: Real>(
         bytes_per_cell_update: bytes_per_update::<T>(),
         roofline_fraction: 0.0,
         ratio_to_periodic_box: None,
+        speedup_over_f32: None,
         working_set_bytes: bytes as u64,
     }
 }
 
-fn periodic_case<T: Real>(n: usize, steps: u64) -> Case {
+fn periodic_case<T: Stored>(n: usize, steps: u64) -> Case {
     let dims = [n; 3];
     let mut lvl = Level::<T>::new(dims, 0.01, [0.0; 3]);
     lvl.init_equilibrium(|p| (0.0, [0.02 * ((p[1] as f64) * 0.1).sin(), 0.0, 0.0]));
@@ -256,7 +292,7 @@ fn periodic_case<T: Real>(n: usize, steps: u64) -> Case {
     }
 }
 
-fn plate_case<T: Real>(quick: bool, steps: u64) -> Case {
+fn plate_case<T: Stored>(quick: bool, steps: u64) -> Case {
     let spec = if quick {
         spec_with(
             &[
@@ -292,7 +328,7 @@ fn plate_case<T: Real>(quick: bool, steps: u64) -> Case {
     }
 }
 
-fn two_level_case<T: Real>(name: &str, overrides: &[&str], steps: u64) -> Case {
+fn two_level_case<T: Stored>(name: &str, overrides: &[&str], steps: u64) -> Case {
     let spec = spec_with(overrides, T::NAME);
     let plunge = Plunge::new(&spec);
     let solver = FluidSolver::from_spec(&spec, &plunge.body.triangles, plunge.body.rest.len())
@@ -338,52 +374,32 @@ pub fn run(quick: bool, reps: usize, only: Option<&str>) -> BenchReport {
     let bw0 = bandwidth::measure(bw_bytes, 3);
     // Built lazily, so `only` does not allocate the grids it skips.
     type Build = Box<dyn Fn() -> Case>;
-    let mut builds: Vec<(&str, Build)> = vec![
-        (
-            "periodic_box",
-            Box::new(move || periodic_case::<f32>(n, box_steps)),
-        ),
-        (
-            "periodic_box",
-            Box::new(move || periodic_case::<f64>(n, box_steps)),
-        ),
-        (
-            "plate_fine_box",
-            Box::new(move || plate_case::<f32>(quick, plate_steps)),
-        ),
-        (
-            "plate_fine_box",
-            Box::new(move || plate_case::<f64>(quick, plate_steps)),
-        ),
-    ];
-    let (name, grid): (&'static str, &'static [&'static str]) = if quick {
+    let (two_name, grid): (&'static str, &'static [&'static str]) = if quick {
         ("two_level_quick", &QUICK_TWO_LEVEL)
     } else {
         ("two_level_default", &DEFAULT_CASE_FLUID)
     };
-    builds.push((
-        name,
-        Box::new(move || two_level_case::<f32>(name, grid, two_steps)),
-    ));
-    builds.push((
-        name,
-        Box::new(move || two_level_case::<f64>(name, grid, two_steps)),
-    ));
-    if !quick {
-        let seed = "two_level_seed";
-        builds.push((
-            seed,
-            Box::new(move || two_level_case::<f32>(seed, &[], two_steps / 2)),
-        ));
-        builds.push((
-            seed,
-            Box::new(move || two_level_case::<f64>(seed, &[], two_steps / 2)),
-        ));
+    let seed = "two_level_seed";
+    let mut builds: Vec<(&str, &str, Build)> = Vec::new();
+    macro_rules! every_precision {
+        ($name:expr, $t:ident => $build:expr) => {{
+            builds.push(($name, f32::NAME, { type $t = f32; Box::new(move || $build) }));
+            builds.push(($name, f64::NAME, { type $t = f64; Box::new(move || $build) }));
+            builds.push(($name, F16s::NAME, { type $t = F16s; Box::new(move || $build) }));
+            builds.push(($name, F16c::NAME, { type $t = F16c; Box::new(move || $build) }));
+        }};
     }
+    every_precision!("periodic_box", T => periodic_case::<T>(n, box_steps));
+    every_precision!("plate_fine_box", T => plate_case::<T>(quick, plate_steps));
+    every_precision!(two_name, T => two_level_case::<T>(two_name, grid, two_steps));
+    if !quick {
+        every_precision!(seed, T => two_level_case::<T>(seed, &[], two_steps / 2));
+    }
+    let wanted = Selection::parse(only);
     let mut cases: Vec<Case> = builds
         .iter()
-        .filter(|(name, _)| only.is_none_or(|o| o == *name))
-        .map(|(_, build)| build())
+        .filter(|(name, precision, _)| wanted.keeps(name, precision))
+        .map(|(_, _, build)| build())
         .collect();
     for c in cases.iter_mut() {
         c.timed.run(2);
@@ -419,9 +435,17 @@ pub fn run(quick: bool, reps: usize, only: Option<&str>) -> BenchReport {
         .filter(|r| r.case == "periodic_box")
         .map(|r| (r.precision.clone(), r.mlups))
         .collect();
+    let f32_runs: Vec<(String, f64)> = results
+        .iter()
+        .filter(|r| r.precision == f32::NAME)
+        .map(|r| (r.case.clone(), r.mlups))
+        .collect();
     for r in results.iter_mut() {
         if let Some((_, m)) = periodic.iter().find(|(p, _)| *p == r.precision) {
             r.ratio_to_periodic_box = Some(r.mlups / m);
+        }
+        if let Some((_, m)) = f32_runs.iter().find(|(c, _)| *c == r.case) {
+            r.speedup_over_f32 = Some(r.mlups / m);
         }
     }
     BenchReport {
@@ -445,24 +469,29 @@ mod tests {
     fn quick_bench_reports_every_case_with_ratios() {
         let r = run(true, 1, None);
         let names: Vec<&str> = r.cases.iter().map(|c| c.case.as_str()).collect();
-        assert_eq!(
-            names,
-            [
-                "periodic_box",
-                "periodic_box",
-                "plate_fine_box",
-                "plate_fine_box",
-                "two_level_quick",
-                "two_level_quick"
-            ]
-        );
+        let each = |c: &'static str| [c; 4];
+        let want: Vec<&str> = [
+            each("periodic_box"),
+            each("plate_fine_box"),
+            each("two_level_quick"),
+        ]
+        .concat();
+        assert_eq!(names, want);
+        let precisions: Vec<&str> = r.cases.iter().map(|c| c.precision.as_str()).collect();
+        assert_eq!(&precisions[..4], ["f32", "f64", "f16s", "f16c"]);
         for c in &r.cases {
             assert!(c.mlups > 0.0 && c.roofline_fraction > 0.0, "{c:?}");
             if c.case == "periodic_box" {
                 assert_eq!(c.ratio_to_periodic_box, Some(1.0));
             }
+            if c.precision == "f32" {
+                assert_eq!(c.speedup_over_f32, Some(1.0));
+            }
+            if c.precision.starts_with("f16") {
+                assert_eq!(c.bytes_per_cell_update, 76);
+            }
         }
-        let two = &r.cases[4];
+        let two = &r.cases[8];
         assert_eq!(two.coarse_cells, Some([40, 20, 24]));
         assert_eq!(
             two.updates_per_step,
@@ -470,7 +499,10 @@ mod tests {
         );
         assert!(r.bandwidth_bytes_per_s >= r.rmw_bytes_per_s.max(r.nt_copy_bytes_per_s));
         let only = run(true, 1, Some("periodic_box"));
-        assert_eq!(only.cases.len(), 2);
+        assert_eq!(only.cases.len(), 4);
         assert!(only.cases.iter().all(|c| c.case == "periodic_box"));
+        let only = run(true, 1, Some("periodic_box, f16s,f32"));
+        let got: Vec<&str> = only.cases.iter().map(|c| c.precision.as_str()).collect();
+        assert_eq!(got, ["f32", "f16s"]);
     }
 }

@@ -34,7 +34,7 @@ pub enum Command {
     /// Serve the fluid as a co-simulation slave over iceoryx2 (launched by the coordinator,
     /// which passes the service names in the environment; docs/PROTOCOL.md).
     Slave,
-    /// Memory bandwidth and solver MLUPS, f32 and f64, with the roofline fraction.
+    /// Memory bandwidth and solver MLUPS, every storage precision, with the roofline fraction.
     Bench {
         /// Print the report as JSON.
         #[arg(long)]
@@ -48,7 +48,7 @@ pub enum Command {
         /// Interleaved repetitions of every case; medians are reported.
         #[arg(long, default_value_t = 3)]
         reps: usize,
-        /// Only the cases of this name (e.g. `periodic_box`, for a comparison with a peer).
+        /// Only these cases and precisions, comma-separated (e.g. `periodic_box,f32,f64`).
         #[arg(long)]
         only: Option<String>,
     },

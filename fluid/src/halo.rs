@@ -10,12 +10,12 @@
 
 use crate::field::Populations;
 use crate::lattice::{C, Q};
-use crate::real::Real;
+use crate::real::Stored;
 use rayon::prelude::*;
 
 /// Fills and folds a block's y and z halo faces (edges and corners included where they lie on
 /// them, x halo excepted).
-pub trait HaloExchange<T: Real> {
+pub trait HaloExchange<T: Stored> {
     /// Copies into every halo node the populations of the node it stands for, so a kernel that
     /// reads neighbours (the odd AA step) finds them there.
     fn fill(&self, pop: &mut Populations<T>);
@@ -97,7 +97,7 @@ fn wrap1(v: usize, n: usize) -> usize {
 
 impl Periodic {
     /// The copy lists for blocks shaped like `pop`.
-    pub fn new<T: Real>(pop: &Populations<T>) -> Self {
+    pub fn new<T: Stored>(pop: &Populations<T>) -> Self {
         let [nx, ny, nz] = pop.dims();
         let inside = |v: i64, n: usize| v >= 1 && v <= n as i64;
         let mut pairs = vec![Vec::new(); Q];
@@ -127,7 +127,7 @@ impl Periodic {
     }
 }
 
-impl<T: Real> HaloExchange<T> for Periodic {
+impl<T: Stored> HaloExchange<T> for Periodic {
     fn fill(&self, pop: &mut Populations<T>) {
         let stride = pop.stride();
         pop.raw_mut()

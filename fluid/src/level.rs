@@ -1,25 +1,25 @@
 //! One grid level as one block: its populations, relaxation, step count and halo exchange,
 //! and the accessors that know where the AA pattern keeps each population at each parity.
 
-use crate::collision::{collide, equilibrium, Relaxation};
+use crate::collision::{equilibrium, Relaxation};
 use crate::field::Populations;
 use crate::halo::{HaloExchange, Periodic};
 use crate::kernel::aa;
 use crate::lattice::{opposite, C, Q};
-use crate::real::Real;
+use crate::real::Stored;
 
 /// A fully periodic single-block grid level.
 #[derive(Debug, Clone)]
-pub struct Level<T: Real> {
+pub struct Level<T: Stored> {
     pop: Populations<T>,
-    relax: Relaxation<T>,
+    relax: Relaxation<T::Compute>,
     nu: f64,
     force: [f64; 3],
     steps: u64,
     halo: Periodic,
 }
 
-impl<T: Real> Level<T> {
+impl<T: Stored> Level<T> {
     /// A level of `dims` nodes at rest, kinematic viscosity `nu`, body force `force`.
     pub fn new(dims: [usize; 3], nu: f64, force: [f64; 3]) -> Self {
         let pop = Populations::new(dims);
@@ -264,12 +264,6 @@ impl<T: Real> Level<T> {
             }
         }
         m
-    }
-
-    /// The collision of eqs. 6–7 at one node, in the plain form of [`crate::collision`] (the
-    /// kernel's rearranged form agrees with it to rounding); used by refill code and tests.
-    pub fn collide_one(&self, g: &[T; Q]) -> [T; Q] {
-        collide(g, &self.relax)
     }
 
     /// Replaces the storage (restoring a checkpoint); `values` in the order of

@@ -10,7 +10,7 @@
 
 use crate::lattice::{opposite, C};
 use crate::level::Level;
-use crate::real::Real;
+use crate::real::Stored;
 use rayon::prelude::*;
 
 /// Lattice speed of sound, c_s = 1/√3.
@@ -83,7 +83,7 @@ struct RowSource {
 }
 
 impl RowSource {
-    fn new<T: Real>(level: &Level<T>, y: usize, z: usize) -> RowSource {
+    fn new<T: Stored>(level: &Level<T>, y: usize, z: usize) -> RowSource {
         let pop = level.populations();
         let [nx, ny, nz] = pop.dims();
         let even = level.steps().is_multiple_of(2);
@@ -106,7 +106,7 @@ impl RowSource {
 
     /// (δρ, j) of node x, any x of the row.
     #[inline(always)]
-    fn node<T: Real>(&self, raw: &[T], x: usize) -> [f64; 4] {
+    fn node<T: Stored>(&self, raw: &[T], x: usize) -> [f64; 4] {
         let mut g = [0.0; 19];
         for (i, v) in g.iter_mut().enumerate() {
             let sx = crate::field::wrap_coord(x as i64 - self.shift[i], self.nx as i64);
@@ -117,7 +117,7 @@ impl RowSource {
 
     /// (δρ, j) of nodes x0 .. x0 + LANES, all within 1 ..= nx − 2.
     #[inline(always)]
-    fn chunk<T: Real>(&self, raw: &[T], x0: usize) -> [[f64; LANES]; 4] {
+    fn chunk<T: Stored>(&self, raw: &[T], x0: usize) -> [[f64; LANES]; 4] {
         let mut g = [[0.0; LANES]; 19];
         for (i, gi) in g.iter_mut().enumerate() {
             let s = (self.start[i] as i64 + x0 as i64 - self.shift[i]) as usize;
@@ -162,7 +162,7 @@ fn sums(g: &[f64; 19]) -> [f64; 4] {
 /// Calls `f(x, [δρ, jx, jy, jz])` for x in `a..b` of one row, in order, in vector chunks
 /// where the row does not wrap.
 #[inline(always)]
-fn for_each_node<T: Real>(
+fn for_each_node<T: Stored>(
     src: &RowSource,
     raw: &[T],
     (a, b): (usize, usize),
@@ -219,7 +219,7 @@ impl Limits {
 /// result is the same for any thread count; the arithmetic per node is whole-chunk, without
 /// branches, and the exact first unstable node is found afterwards, only in a suspect row.
 #[inline(always)]
-fn row_stats<T: Real>(src: &RowSource, raw: &[T], (a, b): (usize, usize), k: Limits) -> RowStats {
+fn row_stats<T: Stored>(src: &RowSource, raw: &[T], (a, b): (usize, usize), k: Limits) -> RowStats {
     let mut lane_p = [[0.0f64; LANES]; 3];
     let mut lane_u2 = [0.0f64; LANES];
     let mut lane_ok = [true; LANES];
@@ -270,7 +270,7 @@ type PlaneStats = ([f64; 3], f64, Option<([usize; 3], Unstable)>);
 
 /// One z plane of [`Level::field_stats`].
 #[inline(always)]
-fn plane_stats<T: Real>(level: &Level<T>, region: Region, z: usize, k: Limits) -> PlaneStats {
+fn plane_stats<T: Stored>(level: &Level<T>, region: Region, z: usize, k: Limits) -> PlaneStats {
     let [nx, ny, _] = level.dims();
     let raw = level.populations().raw();
     let mut p = [0.0; 3];
@@ -297,7 +297,7 @@ fn plane_stats<T: Real>(level: &Level<T>, region: Region, z: usize, k: Limits) -
 }
 
 /// The first node of x in `a..b` of a suspect row with NaN or Mach above the limit (node by node).
-fn first_unstable_in_row<T: Real>(
+fn first_unstable_in_row<T: Stored>(
     src: &RowSource,
     raw: &[T],
     (a, b): (usize, usize),
@@ -325,7 +325,7 @@ fn first_unstable_in_row<T: Real>(
 /// The CPU must support AVX2 and FMA.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
-unsafe fn plane_stats_avx2<T: Real>(
+unsafe fn plane_stats_avx2<T: Stored>(
     level: &Level<T>,
     region: Region,
     z: usize,
@@ -334,7 +334,7 @@ unsafe fn plane_stats_avx2<T: Real>(
     plane_stats(level, region, z, k)
 }
 
-impl<T: Real> Level<T> {
+impl<T: Stored> Level<T> {
     /// Momentum, largest speed and the first unstable node over `region` (module doc).
     /// ρu = j + F/2 (u = (j + F/2)/ρ), so the momentum needs no division.
     pub fn field_stats(&self, region: Region) -> FieldStats {

@@ -13,7 +13,7 @@
 
 use crate::lattice::{opposite, C, Q};
 use crate::level::Level;
-use crate::real::Real;
+use crate::real::Stored;
 use rayon::prelude::*;
 
 /// Marks a node whose neighbours are all `cell + offset`.
@@ -43,7 +43,7 @@ impl NodeSet {
     /// # Panics
     /// If a node appears twice (the parallel scatters rely on distinct nodes owning distinct
     /// slots) or the grid has more than 2³² padded cells.
-    pub fn new<T: Real>(level: &Level<T>, nodes: &[[i64; 3]]) -> Self {
+    pub fn new<T: Stored>(level: &Level<T>, nodes: &[[i64; 3]]) -> Self {
         let pop = level.populations();
         let dims = pop.dims();
         assert!(
@@ -180,7 +180,7 @@ impl<T> SyncPtr<T> {
     }
 }
 
-impl<T: Real> Level<T> {
+impl<T: Stored> Level<T> {
     /// The 19 values of node `k` of `set`, widened to f64.
     #[inline(always)]
     pub fn gather(&self, set: &NodeSet, slots: Slots, k: usize) -> [f64; Q] {

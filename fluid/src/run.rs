@@ -85,6 +85,9 @@ pub fn run_standalone(
     if out.exists() {
         return Err(RunError::Exists(out.to_path_buf()));
     }
+    for w in spec.warnings() {
+        eprintln!("fluid: warning: {w}");
+    }
     let body = PrescribedBody::from_spec(spec);
     let mut solver = FluidSolver::from_spec(spec, &body.triangles, body.rest.len())?;
     // A failed run keeps what it wrote in `<out>.partial`, with the reason, for inspection.

@@ -5,7 +5,7 @@ use crate::error::FluidError;
 use crate::field::Populations;
 use crate::level::Level;
 use crate::moments::{Region, Unstable};
-use crate::real::Real;
+use crate::real::Stored;
 
 /// Largest Mach number u / c_s tolerated before the run is stopped.
 pub const MACH_LIMIT: f64 = 0.3;
@@ -21,7 +21,7 @@ pub fn available_memory() -> Option<u128> {
 
 /// Refuses a grid of `dims` nodes whose storage would exceed `available` bytes (or 90 % of
 /// what the machine reports when `available` is `None`).
-pub fn check_memory<T: Real>(
+pub fn check_memory<T: Stored>(
     what: &str,
     dims: [usize; 3],
     available: Option<u128>,
@@ -49,7 +49,7 @@ pub fn check_memory<T: Real>(
 /// Scans the nodes of `level` in `region` for NaN and Mach > [`MACH_LIMIT`]; the first offender
 /// (in x-fastest order) is reported. One parallel row sweep ([`Level::field_stats`]; a serial
 /// node-by-node scan every 50 steps had cost as much as the refined run's own stepping).
-pub fn check_flow<T: Real>(level: &Level<T>, name: &str, region: Region) -> Result<(), FluidError> {
+pub fn check_flow<T: Stored>(level: &Level<T>, name: &str, region: Region) -> Result<(), FluidError> {
     match level.field_stats(region).first_unstable {
         Some((cell, why)) => Err(FluidError::Unstable {
             step: level.steps(),

@@ -5,7 +5,7 @@ use crate::boundary::{bounce_back, refill_swept_nodes, BounceScratch, Swept};
 use crate::error::FluidError;
 use crate::level::Level;
 use crate::moments::Region;
-use crate::real::Real;
+use crate::real::Stored;
 use crate::refinement::Refinement;
 use crate::safety;
 use crate::surface::{find_crossings, Crossing};
@@ -31,7 +31,7 @@ pub struct LevelConfig {
 
 /// A periodic fluid level with a moving triangulated surface in it.
 #[derive(Debug, Clone)]
-pub struct SurfaceSolver<T: Real> {
+pub struct SurfaceSolver<T: Stored> {
     level: Level<T>,
     triangles: Vec<[u32; 3]>,
     nodes: usize,
@@ -82,7 +82,7 @@ pub struct SolverState {
     pub young_links: Vec<(usize, u8, u32)>,
 }
 
-impl<T: Real> SurfaceSolver<T> {
+impl<T: Stored> SurfaceSolver<T> {
     /// A solver on a `dims` box (memory checked first), viscosity `nu`, body force `force`,
     /// initial uniform velocity `free_stream`, with a surface of `triangles` over `nodes` nodes.
     pub fn new(

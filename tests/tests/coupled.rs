@@ -546,3 +546,37 @@ fn embedded_structural_model_runs() {
         summary["slaves"]
     );
 }
+
+/// Issue 12: the held plate (leading edge held in x, so the phase lag of the trailing edge is
+/// the flexible plate's response to the fluid) in both 16-bit storage formats: the last
+/// period's phase lag within 1 % of the f32 run's, in-process, 3 periods.
+#[test]
+fn held_plate_phase_lag_in_16_bit_storage_is_that_of_f32() {
+    let dir = tempfile::tempdir().unwrap();
+    let lag = |precision: &str| {
+        let out = dir.path().join(precision);
+        let setting = format!("fluid.precision=\"{precision}\"");
+        let extra = [
+            "run.periods=3.0",
+            "actuation.leading_edge=\"held\"",
+            setting.as_str(),
+        ];
+        let mut a = run_args(&out, SMALL, &extra);
+        a.push("--in-process".into());
+        ok(&coordinator(&a), precision);
+        let s = summary_without_timing(&out);
+        s["last_period"]["phase_lag_over_pi"].as_f64().unwrap()
+    };
+    let reference = lag("f32");
+    for precision in ["f16s", "f16c"] {
+        let got = lag(precision);
+        println!(
+            "held plate phase lag/π: f32 {reference:.5}, {precision} {got:.5} ({:+.3} %)",
+            100.0 * (got / reference - 1.0)
+        );
+        assert!(
+            (got / reference - 1.0).abs() < 0.01,
+            "{precision}: phase lag {got} against f32 {reference}"
+        );
+    }
+}

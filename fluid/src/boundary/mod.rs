@@ -11,7 +11,7 @@ pub use refill::{refill_swept_nodes, Swept};
 
 use crate::lattice::{opposite, C, W};
 use crate::level::Level;
-use crate::real::Real;
+use crate::real::Stored;
 use crate::surface::{is_crossing, linear, wrap, Crossing};
 use rayon::prelude::*;
 use shared::spec::MomentumExchange;
@@ -44,7 +44,7 @@ pub struct BounceScratch {
 /// summed and the new values written in crossing order on one thread, so the result is the
 /// same bit for bit whatever the thread count.
 #[allow(clippy::too_many_arguments)]
-pub fn bounce_back<T: Real>(
+pub fn bounce_back<T: Stored>(
     level: &mut Level<T>,
     crossings: &[Crossing],
     triangles: &[[u32; 3]],
@@ -108,7 +108,7 @@ const LINKS_PER_TASK: usize = 256;
 /// bounced value plus 1 − w times the population streamed through it (docs/method.md, "Links
 /// that appear", eq. 59); its force c_i (f_i* + f_ī) (eq. 55) is still what the fluid loses on it.
 #[inline]
-fn bounce_link<T: Real>(
+fn bounce_link<T: Stored>(
     level: &Level<T>,
     crossings: &[Crossing],
     triangles: &[[u32; 3]],

@@ -20,7 +20,7 @@
 use crate::collision::equilibrium;
 use crate::lattice::{C, Q};
 use crate::level::Level;
-use crate::real::Real;
+use crate::real::Stored;
 use crate::surface::{clamp_bary, gather_by_triangle, is_crossing, linear, wrap, Crossing};
 use shared::spec::{MomentumExchange, Refill};
 use std::cell::RefCell;
@@ -87,7 +87,7 @@ fn plane_and_bary(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> (f64, f
 /// (a few hundred nodes a step, each adding to the surface forces) stays in node order on one
 /// thread, so the result does not depend on the thread count.
 #[allow(clippy::too_many_arguments)]
-pub fn refill_swept_nodes<T: Real>(
+pub fn refill_swept_nodes<T: Stored>(
     level: &mut Level<T>,
     triangles: &[[u32; 3]],
     old: &[[f64; 3]],
@@ -227,7 +227,7 @@ pub fn refill_swept_nodes<T: Real>(
 /// (link not cut, not swept itself), u = u_w + (u_1 − u_w) δ/(1 + δ) with δ the distance to
 /// the wall in units of |c_k|, ρ = ρ_1, and f_neq copied from x + c_k. `None` when no
 /// direction qualifies (the caller then takes the equilibrium).
-fn extrapolated<T: Real>(
+fn extrapolated<T: Stored>(
     level: &Level<T>,
     crossings: &[Crossing],
     swept: &[Swept],

@@ -10,7 +10,7 @@
 //! Values are deviations from rest, g_i = f_i − a_i ρ0 with ρ0 = 1, so zero is fluid at rest.
 
 use crate::lattice::Q;
-use crate::real::Real;
+use crate::real::Stored;
 
 /// The populations of one block with a one-node halo.
 #[derive(Debug)]
@@ -28,7 +28,7 @@ pub struct Populations<T> {
     data: Vec<T>,
 }
 
-impl<T: Real> Clone for Populations<T> {
+impl<T: Stored> Clone for Populations<T> {
     /// A copy with its own alignment (a cloned `Vec` may start elsewhere in its cache line).
     fn clone(&self) -> Self {
         let mut copy = Populations::new(self.dims);
@@ -37,7 +37,7 @@ impl<T: Real> Clone for Populations<T> {
     }
 }
 
-impl<T: Real> Populations<T> {
+impl<T: Stored> Populations<T> {
     /// A block of `dims` interior nodes, all at rest.
     pub fn new(dims: [usize; 3]) -> Self {
         let padded = [dims[0] + 2, dims[1] + 2, dims[2] + 2];

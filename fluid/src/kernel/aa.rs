@@ -15,7 +15,7 @@ use super::lanes::{collide_lanes, collide_lanes_where, stream_lanes, Coefficient
 use crate::collision::Relaxation;
 use crate::field::Populations;
 use crate::lattice::{opposite, C, Q};
-use crate::real::Real;
+use crate::real::{Real, Stored};
 use rayon::prelude::*;
 
 #[derive(Clone, Copy)]
@@ -27,16 +27,20 @@ unsafe impl<T> Sync for SyncPtr<T> {}
 
 /// Runs one AA step on every interior node. `odd` selects the parity; an odd step needs the
 /// halo filled before and folded after (the caller does both).
-pub fn stream_collide<T: Real>(pop: &mut Populations<T>, relax: &Relaxation<T>, odd: bool) {
+pub fn stream_collide<T: Stored>(
+    pop: &mut Populations<T>,
+    relax: &Relaxation<T::Compute>,
+    odd: bool,
+) {
     stream_collide_with(pop, relax, odd, 0, Simd::detect());
 }
 
 /// [`stream_collide`], except that the nodes within `band` nodes of a face of the block stream
 /// without colliding (f_i* = f_i): the refinement's ghost layers keep their pre-collision
 /// populations through an odd fine step this way, in the kernel's own sweep.
-pub fn stream_collide_inside<T: Real>(
+pub fn stream_collide_inside<T: Stored>(
     pop: &mut Populations<T>,
-    relax: &Relaxation<T>,
+    relax: &Relaxation<T::Compute>,
     odd: bool,
     band: usize,
 ) {
@@ -44,9 +48,9 @@ pub fn stream_collide_inside<T: Real>(
 }
 
 /// [`stream_collide_inside`] with the instruction set given (`simd` must be supported here).
-fn stream_collide_with<T: Real>(
+fn stream_collide_with<T: Stored>(
     pop: &mut Populations<T>,
-    relax: &Relaxation<T>,
+    relax: &Relaxation<T::Compute>,
     odd: bool,
     band: usize,
     simd: Simd,
@@ -155,11 +159,14 @@ impl Simd {
     fn detect() -> Simd {
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx512f") {
+            // F16C (the 16-bit formats' conversions) came with AVX2 in every x86 CPU.
+            let f16c = std::arch::is_x86_feature_detected!("f16c");
+            if std::arch::is_x86_feature_detected!("avx512f") && f16c {
                 return Simd::Avx512;
             }
             if std::arch::is_x86_feature_detected!("avx2")
                 && std::arch::is_x86_feature_detected!("fma")
+                && f16c
             {
                 return Simd::Avx2;
             }
@@ -173,7 +180,7 @@ impl Simd {
     // The row's parts are passed apart, as the row functions take them, so nothing is packed
     // and unpacked per row.
     #[allow(clippy::too_many_arguments)]
-    unsafe fn row<T: Real>(
+    unsafe fn row<T: Stored>(
         self,
         base: *mut T,
         c0: usize,
@@ -181,7 +188,7 @@ impl Simd {
         range: (usize, usize),
         src: &[isize; Q],
         dst: &[isize; Q],
-        p: &Coefficients<T>,
+        p: &Coefficients<T::Compute>,
     ) {
         // SAFETY: forwarded contract; the feature variants run only where detected.
         unsafe {
@@ -207,62 +214,62 @@ const fn lanes_for<T: Real>(bytes: usize) -> usize {
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,fma")]
-unsafe fn row_avx512<T: Real, const F: bool>(
+#[target_feature(enable = "avx512f,avx2,fma,f16c")]
+unsafe fn row_avx512<T: Stored, const F: bool>(
     base: *mut T,
     c0: usize,
     n: usize,
     range: (usize, usize),
     src: &[isize; Q],
     dst: &[isize; Q],
-    p: &Coefficients<T>,
+    p: &Coefficients<T::Compute>,
 ) {
     // SAFETY: forwarded contract. One 64-byte register per quantity: 19 inputs fit the 32
     // registers, so nothing spills.
     unsafe {
-        if lanes_for::<T>(64) == 16 {
-            row_lanes::<T, 16, F>(base, c0, n, range, src, dst, p)
+        if lanes_for::<T::Compute>(64) == 16 {
+            row_lanes::<T, 16, F, true>(base, c0, n, range, src, dst, p)
         } else {
-            row_lanes::<T, 8, F>(base, c0, n, range, src, dst, p)
+            row_lanes::<T, 8, F, true>(base, c0, n, range, src, dst, p)
         }
     }
 }
 
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-unsafe fn row_avx2<T: Real, const F: bool>(
+#[target_feature(enable = "avx2,fma,f16c")]
+unsafe fn row_avx2<T: Stored, const F: bool>(
     base: *mut T,
     c0: usize,
     n: usize,
     range: (usize, usize),
     src: &[isize; Q],
     dst: &[isize; Q],
-    p: &Coefficients<T>,
+    p: &Coefficients<T::Compute>,
 ) {
     // SAFETY: forwarded contract. Two 32-byte registers per quantity: the two halves' loads
     // and arithmetic overlap, which on the development machine (AMD EPYC, AVX2) was 14 % faster
     // than one register per quantity (f32 and f64) and 40 % faster than four (those spill).
     unsafe {
-        if lanes_for::<T>(32) == 8 {
-            row_lanes::<T, 16, F>(base, c0, n, range, src, dst, p)
+        if lanes_for::<T::Compute>(32) == 8 {
+            row_lanes::<T, 16, F, true>(base, c0, n, range, src, dst, p)
         } else {
-            row_lanes::<T, 8, F>(base, c0, n, range, src, dst, p)
+            row_lanes::<T, 8, F, true>(base, c0, n, range, src, dst, p)
         }
     }
 }
 
 /// Without a known vector unit: short chunks the compiler may still vectorise.
-unsafe fn row_generic<T: Real, const F: bool>(
+unsafe fn row_generic<T: Stored, const F: bool>(
     base: *mut T,
     c0: usize,
     n: usize,
     range: (usize, usize),
     src: &[isize; Q],
     dst: &[isize; Q],
-    p: &Coefficients<T>,
+    p: &Coefficients<T::Compute>,
 ) {
     // SAFETY: forwarded contract.
-    unsafe { row_lanes::<T, 4, F>(base, c0, n, range, src, dst, p) }
+    unsafe { row_lanes::<T, 4, F, false>(base, c0, n, range, src, dst, p) }
 }
 
 /// Collides and streams the `n` nodes of one row starting at padded cell `c0`: chunks of `N`
@@ -274,14 +281,14 @@ unsafe fn row_generic<T: Real, const F: bool>(
 /// `base + src[q] + c0 + x` and `base + dst[q] + c0 + x` must be in bounds, and no other thread
 /// may touch those locations during the call.
 #[inline(always)]
-unsafe fn row_lanes<T: Real, const N: usize, const F: bool>(
+unsafe fn row_lanes<T: Stored, const N: usize, const F: bool, const HW: bool>(
     base: *mut T,
     c0: usize,
     n: usize,
     range: (usize, usize),
     src: &[isize; Q],
     dst: &[isize; Q],
-    p: &Coefficients<T>,
+    p: &Coefficients<T::Compute>,
 ) {
     let mut x = 0;
     while x + N <= n {
@@ -290,7 +297,7 @@ unsafe fn row_lanes<T: Real, const N: usize, const F: bool>(
             prefetch(base, src, at);
         }
         // SAFETY: nodes x .. x+N of the row, in bounds by the contract.
-        unsafe { chunk::<T, N, F>(base, c0, x, range, src, dst, p) };
+        unsafe { chunk::<T, N, F, HW>(base, c0, x, range, src, dst, p) };
         x += N;
     }
     // The tail, n mod N < N nodes, in chunks of 8, 4, 2 and 1 (as many as fit): every chunk a
@@ -299,7 +306,7 @@ unsafe fn row_lanes<T: Real, const N: usize, const F: bool>(
         ($w:literal) => {
             if N > $w && n - x >= $w {
                 // SAFETY: nodes x .. x+w of the row, in bounds by the contract.
-                unsafe { chunk::<T, $w, F>(base, c0, x, range, src, dst, p) };
+                unsafe { chunk::<T, $w, F, HW>(base, c0, x, range, src, dst, p) };
                 x += $w;
             }
         };
@@ -316,25 +323,25 @@ unsafe fn row_lanes<T: Real, const N: usize, const F: bool>(
 /// # Safety
 /// As [`row_lanes`], for these nodes.
 #[inline(always)]
-unsafe fn chunk<T: Real, const N: usize, const F: bool>(
+unsafe fn chunk<T: Stored, const N: usize, const F: bool, const HW: bool>(
     base: *mut T,
     c0: usize,
     x: usize,
     (lo, hi): (usize, usize),
     src: &[isize; Q],
     dst: &[isize; Q],
-    p: &Coefficients<T>,
+    p: &Coefficients<T::Compute>,
 ) {
     let at = (c0 + x) as isize;
     // SAFETY: forwarded contract.
     unsafe {
         if x >= lo && x + N <= hi {
-            collide_lanes::<T, N, F>(base, at, src, dst, p)
+            collide_lanes::<T, N, F, HW>(base, at, src, dst, p)
         } else if x + N <= lo || x >= hi {
             stream_lanes::<T, N>(base, at, src, dst)
         } else {
             let collides = std::array::from_fn(|l| x + l >= lo && x + l < hi);
-            collide_lanes_where::<T, N, F>(base, at, src, dst, p, collides)
+            collide_lanes_where::<T, N, F, HW>(base, at, src, dst, p, collides)
         }
     }
 }
@@ -347,7 +354,7 @@ const PREFETCH_BYTES: usize = 512;
 /// Requests, for every direction, the cache line [`PREFETCH_BYTES`] ahead of `at` (the loads
 /// of an AA step and its stores hit the same lines, so the loads' lines are all it needs).
 #[inline(always)]
-fn prefetch<T: Real>(base: *mut T, src: &[isize; Q], at: isize) {
+fn prefetch<T: Stored>(base: *mut T, src: &[isize; Q], at: isize) {
     let ahead = (PREFETCH_BYTES / T::BYTES) as isize;
     for &s in src {
         // Running past the row (into the halo, padding or the next row) is harmless;
@@ -360,12 +367,13 @@ fn prefetch<T: Real>(base: *mut T, src: &[isize; Q], at: isize) {
 mod tests {
     use super::*;
     use crate::halo::{HaloExchange, Periodic};
+    use crate::real::{F16c, F16s};
 
     /// Every instruction set this machine has gives the populations of the plain path bit for
     /// bit (rows of 37 nodes: full chunks and every tail width, both parities).
     #[test]
     fn every_vector_path_equals_the_plain_one() {
-        fn run<T: Real>(simd: Simd) -> Vec<f64> {
+        fn run<T: Stored>(simd: Simd) -> (Vec<f64>, Vec<f64>) {
             let dims = [37, 5, 4];
             let mut pop = Populations::<T>::new(dims);
             let halo = Periodic::new(&pop);
@@ -381,7 +389,7 @@ mod tests {
                     }
                 }
             }
-            let relax = Relaxation::<T>::new(0.02, [1e-5, -2e-5, 3e-5]);
+            let relax = Relaxation::<T::Compute>::new(0.02, [1e-5, -2e-5, 3e-5]);
             for step in 0..4 {
                 let odd = step % 2 == 1;
                 if odd {
@@ -392,26 +400,52 @@ mod tests {
                     halo.fold(&mut pop);
                 }
             }
-            pop.raw().iter().map(|v| v.to_f64()).collect()
+            let raw = pop.raw().iter().map(|v| v.to_f64()).collect();
+            // Interior nodes only, in a layout-independent order (rows pad differently per
+            // storage width).
+            let mut inner = vec![];
+            for q in 0..Q {
+                for z in 1..=dims[2] {
+                    for y in 1..=dims[1] {
+                        for x in 1..=dims[0] {
+                            inner.push(pop.get(pop.index(q, pop.cell(x, y, z))).to_f64());
+                        }
+                    }
+                }
+            }
+            (raw, inner)
         }
         let mut paths = vec![];
         #[cfg(target_arch = "x86_64")]
         {
-            if std::arch::is_x86_feature_detected!("avx512f") {
+            let f16c = std::arch::is_x86_feature_detected!("f16c");
+            if std::arch::is_x86_feature_detected!("avx512f") && f16c {
                 paths.push(Simd::Avx512);
             }
             if std::arch::is_x86_feature_detected!("avx2")
                 && std::arch::is_x86_feature_detected!("fma")
+                && f16c
             {
                 paths.push(Simd::Avx2);
             }
         }
         let plain32 = run::<f32>(Simd::Plain);
         let plain64 = run::<f64>(Simd::Plain);
-        assert!(plain32.iter().any(|&v| v != 0.0));
+        let plain16s = run::<F16s>(Simd::Plain);
+        let plain16c = run::<F16c>(Simd::Plain);
+        assert!(plain32.0.iter().any(|&v| v != 0.0));
+        // The 16-bit runs are the f32 run to within their rounding: values up to 0.016 carry
+        // a relative error of 2⁻¹¹ (f16s) or 2⁻¹² (f16c) from each of four steps.
+        for (p16, tol) in [(&plain16s.1, 4.0 * 0.016 / 2048.0), (&plain16c.1, 4.0 * 0.016 / 4096.0)] {
+            let worst = p16.iter().zip(&plain32.1).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+            let at = p16.iter().zip(&plain32.1).position(|(a, b)| (a - b).abs() == worst).unwrap();
+            assert!(worst < tol, "16-bit vs f32: {worst:e} at {at}: {} vs {}", p16[at], plain32.1[at]);
+        }
         for simd in paths {
             assert!(run::<f32>(simd) == plain32, "{simd:?} f32");
             assert!(run::<f64>(simd) == plain64, "{simd:?} f64");
+            assert!(run::<F16s>(simd) == plain16s, "{simd:?} f16s");
+            assert!(run::<F16c>(simd) == plain16c, "{simd:?} f16c");
         }
     }
 }

@@ -18,7 +18,7 @@
 
 use crate::collision::Relaxation;
 use crate::lattice::Q;
-use crate::real::Real;
+use crate::real::{Real, Stored};
 use std::ops::{Add, Div, Mul, Sub};
 
 /// `N` nodes' values of one quantity.
@@ -43,24 +43,24 @@ impl<T: Real, const N: usize> Lanes<T, N> {
         Lanes(r)
     }
 
-    /// Reads `N` consecutive values.
+    /// Reads `N` consecutive stored values, widened ([`Stored::load`]).
     ///
     /// # Safety
-    /// `p .. p + N` must be readable.
+    /// As [`Stored::load`].
     #[inline(always)]
-    unsafe fn load(p: *const T) -> Self {
-        // SAFETY: by the contract; no alignment is assumed.
-        Lanes(unsafe { std::ptr::read_unaligned(p.cast::<[T; N]>()) })
+    unsafe fn load<S: Stored<Compute = T>, const HW: bool>(p: *const S) -> Self {
+        // SAFETY: by the contract.
+        Lanes(unsafe { S::load::<N, HW>(p) })
     }
 
-    /// Writes `N` consecutive values.
+    /// Writes the `N` values, rounded to the storage format ([`Stored::store`]).
     ///
     /// # Safety
-    /// `p .. p + N` must be writable and not aliased by a live reference.
+    /// As [`Stored::store`].
     #[inline(always)]
-    unsafe fn store(self, p: *mut T) {
-        // SAFETY: by the contract; no alignment is assumed.
-        unsafe { std::ptr::write_unaligned(p.cast::<[T; N]>(), self.0) }
+    unsafe fn store<S: Stored<Compute = T>, const HW: bool>(self, p: *mut S) {
+        // SAFETY: by the contract.
+        unsafe { S::store::<N, HW>(self.0, p) }
     }
 }
 
@@ -131,6 +131,26 @@ impl<T: Real> Coefficients<T> {
     }
 }
 
+/// The 19 quantities of `N` nodes, widened. A plain loop rather than `array::from_fn`, whose
+/// closure the compiler may leave out of line, outside the caller's target features: the
+/// 16-bit conversions' intrinsics then become calls (4× slower, profiled).
+///
+/// # Safety
+/// For every `q`, `N` values from `base + src[q] + at` must be readable.
+#[inline(always)]
+unsafe fn load_all<S: Stored, const N: usize, const HW: bool>(
+    base: *mut S,
+    at: isize,
+    src: &[isize; Q],
+) -> [Lanes<S::Compute, N>; Q] {
+    let mut g = [Lanes::splat(S::Compute::default()); Q];
+    for (gq, &s) in g.iter_mut().zip(src) {
+        // SAFETY: in bounds by the contract.
+        *gq = unsafe { Lanes::load::<S, HW>(base.offset(s + at)) };
+    }
+    g
+}
+
 /// Collides the `N` nodes whose direction-`q` populations start at `base + src[q] + at` and
 /// writes the results to `base + dst[q] + at`. `FORCED` must be `p.forced`.
 ///
@@ -139,20 +159,19 @@ impl<T: Real> Coefficients<T> {
 /// `base + dst[q] + at` writable, and no other thread may touch them during the call. All
 /// loads happen before the first store (even AA steps read and write the same slots).
 #[inline(always)]
-pub unsafe fn collide_lanes<T: Real, const N: usize, const FORCED: bool>(
-    base: *mut T,
+pub unsafe fn collide_lanes<S: Stored, const N: usize, const FORCED: bool, const HW: bool>(
+    base: *mut S,
     at: isize,
     src: &[isize; Q],
     dst: &[isize; Q],
-    p: &Coefficients<T>,
+    p: &Coefficients<S::Compute>,
 ) {
     // SAFETY: in bounds by the contract.
-    let g: [Lanes<T, N>; Q] =
-        std::array::from_fn(|q| unsafe { Lanes::load(base.offset(src[q] + at)) });
-    let out = collide::<T, N, FORCED>(&g, p);
+    let g = unsafe { load_all::<S, N, HW>(base, at, src) };
+    let out = collide::<S::Compute, N, FORCED>(&g, p);
     for (o, &d) in out.iter().zip(dst) {
         // SAFETY: in bounds and unshared by the contract.
-        unsafe { o.store(base.offset(d + at)) };
+        unsafe { o.store::<S, HW>(base.offset(d + at)) };
     }
 }
 
@@ -162,18 +181,22 @@ pub unsafe fn collide_lanes<T: Real, const N: usize, const FORCED: bool>(
 /// # Safety
 /// As [`collide_lanes`].
 #[inline(always)]
-pub unsafe fn collide_lanes_where<T: Real, const N: usize, const FORCED: bool>(
-    base: *mut T,
+pub unsafe fn collide_lanes_where<
+    S: Stored,
+    const N: usize,
+    const FORCED: bool,
+    const HW: bool,
+>(
+    base: *mut S,
     at: isize,
     src: &[isize; Q],
     dst: &[isize; Q],
-    p: &Coefficients<T>,
+    p: &Coefficients<S::Compute>,
     collides: [bool; N],
 ) {
     // SAFETY: in bounds by the contract.
-    let g: [Lanes<T, N>; Q] =
-        std::array::from_fn(|q| unsafe { Lanes::load(base.offset(src[q] + at)) });
-    let out = collide::<T, N, FORCED>(&g, p);
+    let g = unsafe { load_all::<S, N, HW>(base, at, src) };
+    let out = collide::<S::Compute, N, FORCED>(&g, p);
     for ((o, gq), &d) in out.iter().zip(&g).zip(dst) {
         let mut v = gq.0;
         for ((v, c), &yes) in v.iter_mut().zip(o.0).zip(&collides) {
@@ -182,7 +205,7 @@ pub unsafe fn collide_lanes_where<T: Real, const N: usize, const FORCED: bool>(
             }
         }
         // SAFETY: in bounds and unshared by the contract.
-        unsafe { Lanes(v).store(base.offset(d + at)) };
+        unsafe { Lanes(v).store::<S, HW>(base.offset(d + at)) };
     }
 }
 
@@ -192,18 +215,20 @@ pub unsafe fn collide_lanes_where<T: Real, const N: usize, const FORCED: bool>(
 /// # Safety
 /// As [`collide_lanes`].
 #[inline(always)]
-pub unsafe fn stream_lanes<T: Real, const N: usize>(
-    base: *mut T,
+pub unsafe fn stream_lanes<S: Stored, const N: usize>(
+    base: *mut S,
     at: isize,
     src: &[isize; Q],
     dst: &[isize; Q],
 ) {
+    // The stored values move as they are: no widening, so every format keeps its bits.
     // SAFETY: in bounds by the contract; all loads before the first store.
-    let g: [Lanes<T, N>; Q] =
-        std::array::from_fn(|q| unsafe { Lanes::load(base.offset(src[q] + at)) });
+    let g: [[S; N]; Q] = std::array::from_fn(|q| unsafe {
+        std::ptr::read_unaligned(base.offset(src[q] + at).cast::<[S; N]>())
+    });
     for (o, &d) in g.iter().zip(dst) {
         // SAFETY: in bounds and unshared by the contract.
-        unsafe { o.store(base.offset(d + at)) };
+        unsafe { std::ptr::write_unaligned(base.offset(d + at).cast::<[S; N]>(), *o) };
     }
 }
 

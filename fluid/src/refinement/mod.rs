@@ -51,7 +51,7 @@ use crate::error::FluidError;
 use crate::lattice::{C, Q};
 use crate::level::Level;
 use crate::nodes::{NodeSet, Slots};
-use crate::real::Real;
+use crate::real::Stored;
 use rayon::prelude::*;
 use std::collections::HashMap;
 
@@ -72,7 +72,7 @@ struct Crossings {
 
 /// The coarse level and the coupling data of a two-level grid.
 #[derive(Debug, Clone)]
-pub struct Refinement<T: Real> {
+pub struct Refinement<T: Stored> {
     coarse: Level<T>,
     /// Coarse index of the fine box's first coarse cell.
     lo: [i64; 3],
@@ -118,7 +118,7 @@ fn offset(c: [i64; 3], d: [i32; 3], sign: i64) -> [i64; 3] {
     [0, 1, 2].map(|a| c[a] + sign * i64::from(d[a]))
 }
 
-impl<T: Real> Refinement<T> {
+impl<T: Stored> Refinement<T> {
     /// Couples a coarse level of `coarse_dims` nodes, at rest with `free_stream`, to the `fine`
     /// level, whose lower faces sit at `fine_offset` (even, fine units); the viscosity is the
     /// fine level's.
@@ -559,7 +559,7 @@ fn ghost_value(e: &[f64; Q], slope: &[[f64; Q]; 3], side: [f64; 3], two_step: u3
 /// step): every node's velocity becomes u − dv ([`Level::shift_velocity`]). With two levels
 /// only between coarse steps (after an even number of fine steps), where both levels are at the
 /// same time and no interface data is in flight.
-pub fn shift_frame<T: Real>(
+pub fn shift_frame<T: Stored>(
     fine: &mut Level<T>,
     refinement: Option<&mut Refinement<T>>,
     dv: [f64; 3],
@@ -589,14 +589,14 @@ pub fn shift_frame<T: Real>(
 /// A two-level grid without a surface: the fine level and its coarse partner, stepped together
 /// (one call = one fine step).
 #[derive(Debug, Clone)]
-pub struct TwoLevel<T: Real> {
+pub struct TwoLevel<T: Stored> {
     /// The fine level.
     pub fine: Level<T>,
     /// The coarse level and coupling.
     pub refinement: Refinement<T>,
 }
 
-impl<T: Real> TwoLevel<T> {
+impl<T: Stored> TwoLevel<T> {
     /// Both levels at rest with `free_stream`; see [`Refinement::new`].
     pub fn new(
         coarse_dims: [usize; 3],
@@ -657,7 +657,7 @@ mod tests {
     /// over several coarse steps of a flow that crosses the interface.
     #[test]
     fn fast_refinement_equals_the_reference() {
-        fn run<T: Real>() {
+        fn run<T: Stored>() {
             let (cd, fd, off) = ([14, 14, 14], [12, 12, 12], [8, 8, 8]);
             let nu = 0.02;
             let init = |p: [usize; 3], h: f64| {

@@ -7,7 +7,7 @@
 use crate::collision::{collide, equilibrium, moments, tau, Relaxation};
 use crate::lattice::{C, Q};
 use crate::level::Level;
-use crate::real::Real;
+use crate::real::Stored;
 use rayon::prelude::*;
 
 /// One interface coarse cell.
@@ -23,7 +23,7 @@ struct InterfaceCell {
 
 /// The coarse level and the coupling data of a two-level grid.
 #[derive(Debug, Clone)]
-pub struct ReferenceRefinement<T: Real> {
+pub struct ReferenceRefinement<T: Stored> {
     coarse: Level<T>,
     /// Coarse index of the fine box's first coarse cell.
     lo: [i64; 3],
@@ -52,7 +52,7 @@ pub struct ReferenceRefinement<T: Real> {
     regularize: Relaxation<f64>,
 }
 
-impl<T: Real> ReferenceRefinement<T> {
+impl<T: Stored> ReferenceRefinement<T> {
     /// Couples a coarse level of `coarse_dims` nodes to a fine level of `fine_dims` nodes whose
     /// lower faces sit at `fine_offset` (even, fine units); `nu` is the fine-unit viscosity.
     pub fn new(

@@ -3,7 +3,7 @@
 //! with one plate sliding in its plane (linear within 1 %), and float32 ≡ float64 to 1e-4; and
 //! Poiseuille flow between plates lying exactly on node planes (q = 0 / 1, L2 < 1 %).
 
-use fluid::real::Real;
+use fluid::real::Stored;
 use fluid::solver::SurfaceSolver;
 use fluid::surface::mesh;
 
@@ -20,7 +20,7 @@ struct Channel {
 
 /// Runs the two-plate channel of width `h`, lower plate at `z_low`, to steady state. `force`
 /// drives Poiseuille flow, `wall_speed` moves the upper plate in x (Couette).
-fn run_channel<T: Real>(z_low: f64, h: f64, nu: f64, force: f64, wall_speed: f64) -> Channel {
+fn run_channel<T: Stored>(z_low: f64, h: f64, nu: f64, force: f64, wall_speed: f64) -> Channel {
     let (nx, ny) = (2usize, 2usize);
     let nz = (h + 8.0) as usize;
     let z_high = z_low + h;
@@ -111,10 +111,35 @@ fn l2(c: &Channel, exact: impl Fn(f64) -> f64) -> f64 {
 
 /// Poiseuille error at width `h`, lower wall at `z_low`, for u_max = 0.01 (Ma ≈ 0.017).
 fn poiseuille_error(z_low: f64, h: f64) -> f64 {
+    poiseuille_error_in::<f64>(z_low, h).0
+}
+
+/// [`poiseuille_error`] in storage `T`, with the profile.
+fn poiseuille_error_in<T: Stored>(z_low: f64, h: f64) -> (f64, Channel) {
     let nu = 0.1;
     let force = 8.0 * nu * 0.01 / (h * h);
-    let c = run_channel::<f64>(z_low, h, nu, force, 0.0);
-    l2(&c, |z| force / (2.0 * nu) * (z - z_low) * (z_low + h - z))
+    let c = run_channel::<T>(z_low, h, nu, force, 0.0);
+    let e = l2(&c, |z| force / (2.0 * nu) * (z - z_low) * (z_low + h - z));
+    (e, c)
+}
+
+/// Issue 12: both 16-bit formats meet the width-20 Poiseuille tolerance, and stay close to the
+/// f32 profile (their storage rounds each population to 2⁻¹¹ or 2⁻¹² relative).
+#[test]
+fn poiseuille_16_bit_width_20() {
+    use fluid::real::{F16c, F16s};
+    let (_, f32_profile) = poiseuille_error_in::<f32>(Z_LOW, 20.0);
+    for (name, (e, c)) in [
+        ("f16s", poiseuille_error_in::<F16s>(Z_LOW, 20.0)),
+        ("f16c", poiseuille_error_in::<F16c>(Z_LOW, 20.0)),
+    ] {
+        let num: f64 = c.u.iter().zip(&f32_profile.u).map(|(x, y)| (x - y).powi(2)).sum();
+        let den: f64 = f32_profile.u.iter().map(|x| x * x).sum();
+        let rel = (num / den).sqrt();
+        println!("Poiseuille width 20 {name}: L2 error {e:.4e}, {rel:.3e} from f32");
+        assert!(e < 0.01, "{name}: L2 = {e}");
+        assert!(rel < 0.01, "{name}: {rel} from f32");
+    }
 }
 
 #[test]

@@ -18,7 +18,7 @@ fn smooth_field(p: [usize; 3]) -> (f64, [f64; 3]) {
 }
 
 /// Runs both kernels `steps` steps on a 21 × 6 × 5 box (one full 16-node chunk and a tail).
-fn max_difference<T: fluid::real::Real>(steps: usize) -> f64 {
+fn max_difference<T: fluid::real::Stored>(steps: usize) -> f64 {
     let dims = [21, 6, 5];
     let nu = 0.05;
     let force = [1e-4, -2e-4, 3e-5];

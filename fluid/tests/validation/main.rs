@@ -9,4 +9,5 @@ mod galilean;
 mod kernels;
 mod refinement;
 mod sphere;
+mod storage16;
 mod taylor_green;

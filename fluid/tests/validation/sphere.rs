@@ -53,6 +53,18 @@ fn reference(file: &str, re: f64) -> Option<f64> {
 /// The window spans about three periods of the sound waves the impulsive start sends round the
 /// box (±0.5 % in C_D at Re = 100).
 fn sphere_cd(d: f64, re: f64, u: f64, coarse: [usize; 3], fine: [usize; 3], until: f64) -> f64 {
+    sphere_cd_in::<f64>(d, re, u, coarse, fine, until)
+}
+
+/// [`sphere_cd`] in storage `T`.
+fn sphere_cd_in<T: fluid::real::Stored>(
+    d: f64,
+    re: f64,
+    u: f64,
+    coarse: [usize; 3],
+    fine: [usize; 3],
+    until: f64,
+) -> f64 {
     let steps = (until * 2.0 * coarse[0] as f64 / u) as usize;
     let nu = u * d / re;
     let offset = [0, 1, 2].map(|a| ((coarse[a] * 2 - fine[a]) / 4) * 2);
@@ -66,7 +78,7 @@ fn sphere_cd(d: f64, re: f64, u: f64, coarse: [usize; 3], fine: [usize; 3], unti
     let n = verts.len();
     let origin = offset.map(|o| o as f64 + 0.5);
     let mut s =
-        SurfaceSolver::<f64>::new(fine, nu, [0.0; 3], [u, 0.0, 0.0], origin, tris, n).unwrap();
+        SurfaceSolver::<T>::new(fine, nu, [0.0; 3], [u, 0.0, 0.0], origin, tris, n).unwrap();
     s.add_coarse_level(coarse, offset, [u, 0.0, 0.0], None)
         .unwrap();
     let vel = vec![[0.0; 3]; n];
@@ -85,6 +97,22 @@ fn sphere_cd(d: f64, re: f64, u: f64, coarse: [usize; 3], fine: [usize; 3], unti
 fn sphere_small_re20_drag() {
     let cd = sphere_cd(8.0, 20.0, 0.04, [64, 48, 48], [32, 32, 32], 0.95);
     assert_within_5_percent(20.0, cd);
+}
+
+/// Issue 12: the Re = 20 case in both 16-bit formats, against the references and f32.
+#[test]
+fn sphere_small_re20_drag_16_bit() {
+    use fluid::real::{F16c, F16s};
+    let case = (8.0, 20.0, 0.04, [64, 48, 48], [32, 32, 32], 0.95);
+    let (d, re, u, coarse, fine, until) = case;
+    let f32_cd = sphere_cd_in::<f32>(d, re, u, coarse, fine, until);
+    for (name, cd) in [
+        ("f16s", sphere_cd_in::<F16s>(d, re, u, coarse, fine, until)),
+        ("f16c", sphere_cd_in::<F16c>(d, re, u, coarse, fine, until)),
+    ] {
+        println!("{name}: C_D = {cd:.4}, {:+.3} % from f32 ({f32_cd:.4})", 100.0 * (cd / f32_cd - 1.0));
+        assert_within_5_percent(re, cd);
+    }
 }
 
 /// Prints C_D against every reference that covers `re` and asserts it is within 5 % of each.

@@ -1,15 +1,21 @@
 //! Taylor–Green vortex decay (issue 3 acceptance): u = u0 (−cos kx sin ky, sin kx cos ky, 0)
 //! decays as exp(−ν (kx² + ky²) t), kinetic energy twice as fast; the fitted ν must be within
-//! 1 % of the set value for τ_LB = 0.51, 0.6 and 1.0.
+//! 1 % of the set value for τ_LB = 0.51, 0.6 and 1.0 in f32 and f64, and for τ_LB = 0.6 and
+//! 1.0 in the 16-bit formats (issue 12), which fail it near τ = ½ (docs/method.md, "16-bit
+//! population storage": ν 17.6 % low in f16s, 4.5 % in f16c at τ = 0.51, measured).
 
 use crate::common::slope;
 use fluid::level::Level;
 use std::f64::consts::PI;
 
-fn fitted_viscosity<T: fluid::real::Real>(tau: f64) -> f64 {
+pub fn fitted_viscosity<T: fluid::real::Stored>(tau: f64) -> f64 {
+    fitted_viscosity_at::<T>(tau, 0.01)
+}
+
+/// [`fitted_viscosity`] at amplitude `u0`.
+pub fn fitted_viscosity_at<T: fluid::real::Stored>(tau: f64, u0: f64) -> f64 {
     let n = 64usize;
     let nu = (tau - 0.5) / 3.0;
-    let u0 = 0.01;
     let k = 2.0 * PI / n as f64;
     let mut lvl = Level::<T>::new([n, n, 1], nu, [0.0; 3]);
     lvl.init_equilibrium(|p| {
@@ -54,6 +60,31 @@ fn taylor_green_viscosity_within_1_percent() {
                 100.0 * err
             );
             assert!(err < 0.01, "τ = {tau} {name}: relative error {err}");
+        }
+    }
+}
+
+
+/// Issue 12: both 16-bit formats within 1 % of the set ν and of the f32 fit, away from τ = ½.
+#[test]
+fn taylor_green_viscosity_16_bit_within_1_percent() {
+    use fluid::real::{F16c, F16s};
+    for tau in [0.6, 1.0] {
+        let nu = (tau - 0.5) / 3.0;
+        let f32_fit = fitted_viscosity::<f32>(tau);
+        for (name, fit) in [
+            ("f16s", fitted_viscosity::<F16s>(tau)),
+            ("f16c", fitted_viscosity::<F16c>(tau)),
+        ] {
+            let err = (fit - nu).abs() / nu;
+            let vs32 = (fit - f32_fit).abs() / f32_fit;
+            println!(
+                "TGV τ = {tau} {name}: ν_fit = {fit:.6e}, error {:.3} %, {:.3} % from f32",
+                100.0 * err,
+                100.0 * vs32
+            );
+            assert!(err < 0.01, "τ = {tau} {name}: relative error {err}");
+            assert!(vs32 < 0.01, "τ = {tau} {name}: {vs32} from f32");
         }
     }
 }

@@ -18,6 +18,28 @@ pub enum Precision {
     F32,
     /// 8 bytes per population.
     F64,
+    /// 2 bytes per population: IEEE binary16 of the deviation times 2¹⁵, computed in f32
+    /// (docs/method.md, "16-bit population storage").
+    F16s,
+    /// 2 bytes per population: the 1-4-11 format of Lehmann et al. (2022), computed in f32.
+    F16c,
+}
+
+impl Precision {
+    /// The key's value as written in a spec.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+            Precision::F16s => "f16s",
+            Precision::F16c => "f16c",
+        }
+    }
+
+    /// Whether populations are stored in 16 bits.
+    pub fn is_16_bit(&self) -> bool {
+        matches!(self, Precision::F16s | Precision::F16c)
+    }
 }
 
 /// How a node the moving surface sweeps over gets the populations of its new side
@@ -217,6 +239,14 @@ const AXES: [&str; 3] = ["x", "y", "z"];
 /// stability limit, not an accuracy check: resolution is the user's choice.
 pub const MAX_GRID_REYNOLDS: f64 = 250.0;
 
+/// The slowest reference speed (fine lattice units) the 1-4-11 storage format accepts
+/// ([`FluidSpec::check_storage`]).
+pub const F16C_MIN_SPEED: f64 = 1e-3;
+
+/// The smallest τ (of any level) at which the 16-bit formats were validated on the Taylor–Green
+/// decay (ν within 1 %); below it a run gets a warning ([`FluidSpec::warnings`]).
+pub const STORAGE16_MIN_TAU: f64 = 0.6;
+
 impl FluidSpec {
     /// The case's reference speed |U∞| + ω A0 (the free stream plus the leading edge's
     /// largest plunge velocity), fine lattice units per fluid step: its Mach number is this
@@ -264,6 +294,49 @@ impl FluidSpec {
         ))
     }
 
+    /// Refuses the 1-4-11 format for a slow case: below 6.1e-5 its spacing is absolute
+    /// (2⁻²⁵), so the small deviations of a slow flow lose their relative precision
+    /// (docs/method.md, "16-bit population storage": Taylor–Green at u0 = 1e-4, τ = 0.6
+    /// gave ν 19 % low in f16c, 0.4 % in f16s; at u0 = 1e-3, 0.08 %).
+    fn check_storage(&self, spec: &Spec) -> Result<(), SpecError> {
+        let u = self.reference_speed(spec);
+        if self.precision == Precision::F16c && u < F16C_MIN_SPEED {
+            return Err(SpecError::invalid(
+                "fluid.precision",
+                format!(
+                    "\"f16c\" cannot resolve a case this slow: its reference speed |U∞| + ω A0 \
+                     is {u:.3e}, below {F16C_MIN_SPEED:e} in fine lattice units, where the \
+                     format's fixed spacing near zero makes the flow inaccurate; use \"f16s\" \
+                     or \"f32\""
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    /// What a run should be told before it starts, without refusing it: the 16-bit formats
+    /// close to τ = ½ (docs/method.md, "16-bit population storage").
+    pub fn warnings(&self) -> Vec<String> {
+        let mut out = Vec::new();
+        // The coarse level's τ − ½ is half the fine one's (Δx = Δt = 2 fine units).
+        let (level, tau) = if self.levels == 2 {
+            ("coarse", 0.5 + 1.5 * self.viscosity / self.density())
+        } else {
+            ("fine", self.tau_fine())
+        };
+        if self.precision.is_16_bit() && tau < STORAGE16_MIN_TAU {
+            out.push(format!(
+                "fluid.precision = \"{}\" at τ = {tau:.4} on the {level} level: the 16-bit \
+                 formats under-predict the viscous decay of flow away from surfaces below \
+                 τ = {STORAGE16_MIN_TAU} (Taylor–Green at τ = 0.51: ν 18 % low in f16s, 4.5 % \
+                 in f16c); the default swimmer's U/U0 agreed with f32 within 0.03 % \
+                 (docs/method.md, \"16-bit population storage\")",
+                self.precision.as_str()
+            ));
+        }
+        out
+    }
+
     /// Checks the fluid keys and that the fluid can hold the swimmer.
     pub fn validate(&self, spec: &Spec) -> Result<(), SpecError> {
         if self.viscosity.is_finite() && self.viscosity <= 0.0 {
@@ -293,6 +366,7 @@ impl FluidSpec {
             ));
         }
         self.check_grid_reynolds(spec)?;
+        self.check_storage(spec)?;
         if let Some(m) = self.memory_limit_gib {
             check::positive("fluid.memory_limit_gib", m)?;
         }
@@ -477,6 +551,32 @@ mod tests {
     fn err(set: &[&str]) -> String {
         let v: Vec<String> = set.iter().map(|s| s.to_string()).collect();
         Spec::from_overrides(&v).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn f16c_is_refused_for_a_slow_case_and_16_bit_warns_near_half() {
+        let e = err(&[
+            "fluid.precision=\"f16c\"",
+            "fluid.free_stream=[0.0, 0.0, 0.0]",
+            "actuation.amplitude=0.01",
+        ]);
+        assert!(e.contains("fluid.precision") && e.contains("f16c"), "{e}");
+        let ok = |set: &[&str]| {
+            let v: Vec<String> = set.iter().map(|s| s.to_string()).collect();
+            Spec::from_overrides(&v).unwrap()
+        };
+        // f16s keeps its relative precision down to 1.9e-9: the slow case is accepted.
+        ok(&[
+            "fluid.precision=\"f16s\"",
+            "fluid.free_stream=[0.0, 0.0, 0.0]",
+            "actuation.amplitude=0.01",
+        ]);
+        let w = ok(&["fluid.precision=\"f16s\""]).warnings();
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(w[0].contains("f16s") && w[0].contains("coarse"), "{w:?}");
+        assert!(ok(&[]).warnings().is_empty());
+        let thick = ok(&["fluid.precision=\"f16c\"", "fluid.viscosity=0.1"]);
+        assert!(thick.warnings().is_empty());
     }
 
     #[test]

@@ -107,6 +107,11 @@ impl Spec {
         Ok(())
     }
 
+    /// Warnings for a valid spec, one sentence each (printed before a run starts).
+    pub fn warnings(&self) -> Vec<String> {
+        self.fluid.warnings()
+    }
+
     /// The spec as TOML text (for summaries and checkpoints).
     pub fn to_toml_string(&self) -> String {
         toml::to_string(self).expect("a Spec always serialises")

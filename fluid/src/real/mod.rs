@@ -1,0 +1,159 @@
+//! The number types of the populations: [`Real`], what the kernels compute in (`f32` or
+//! `f64`), and [`Stored`], what a grid level keeps in memory (those two, or a 16-bit format of
+//! [`sixteen`] computed in f32).
+
+use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
+
+/// A floating-point type the kernels are generic over. Populations are stored as deviations
+/// from the rest weights (f_i − a_i ρ0), which keeps `f32` accurate at τ_LB ≈ 0.509.
+pub trait Real:
+    Copy
+    + Send
+    + Sync
+    + Default
+    + PartialOrd
+    + std::fmt::Debug
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Div<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+    + 'static
+{
+    /// Bytes per stored value.
+    const BYTES: usize;
+    /// Name used in output (`f32` / `f64`).
+    const NAME: &'static str;
+    /// Conversion from f64 (rounding for f32).
+    fn from_f64(v: f64) -> Self;
+    /// Widening conversion to f64.
+    fn to_f64(self) -> f64;
+    /// `self * a + b` with one rounding: one instruction where the target has FMA, a
+    /// correctly rounded library call elsewhere, so every path gives the same bits.
+    fn mul_add(self, a: Self, b: Self) -> Self;
+}
+
+impl Real for f32 {
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        f32::mul_add(self, a, b)
+    }
+    const BYTES: usize = 4;
+    const NAME: &'static str = "f32";
+    #[inline(always)]
+    fn from_f64(v: f64) -> Self {
+        v as f32
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        f64::from(self)
+    }
+}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn mul_add(self, a: Self, b: Self) -> Self {
+        f64::mul_add(self, a, b)
+    }
+    const BYTES: usize = 8;
+    const NAME: &'static str = "f64";
+    #[inline(always)]
+    fn from_f64(v: f64) -> Self {
+        v
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self
+    }
+}
+
+/// How populations are held in memory: the two compute types as themselves, or one of the two
+/// 16-bit formats of [`sixteen`], which are widened to f32 on every load and rounded back on
+/// every store. Everything a grid level does goes through this trait; arithmetic happens only
+/// on [`Stored::Compute`].
+pub trait Stored: Copy + Send + Sync + Default + PartialEq + std::fmt::Debug + 'static {
+    /// The type loads widen to and stores round from.
+    type Compute: Real;
+    /// Bytes per stored value.
+    const BYTES: usize;
+    /// Name used in output and in `fluid.precision` (`f32`, `f64`, `f16s`, `f16c`).
+    const NAME: &'static str;
+    /// The stored value as a compute value (exact).
+    fn widen(self) -> Self::Compute;
+    /// A compute value rounded to the storage format.
+    fn narrow(v: Self::Compute) -> Self;
+
+    /// The stored value in f64 (exact).
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self.widen().to_f64()
+    }
+
+    /// `v` rounded to the storage format (through the compute type).
+    #[inline(always)]
+    fn from_f64(v: f64) -> Self {
+        Self::narrow(Self::Compute::from_f64(v))
+    }
+
+    /// `N` consecutive stored values from `p`, widened. `HW` says the caller runs with x86's
+    /// F16C conversions enabled (the kernel's AVX2 and AVX-512 rows); formats that have a
+    /// hardware conversion use it then, with the same bits as the portable one.
+    ///
+    /// # Safety
+    /// `p .. p + N` must be readable; `HW` only where the CPU has F16C.
+    #[inline(always)]
+    unsafe fn load<const N: usize, const HW: bool>(p: *const Self) -> [Self::Compute; N] {
+        let mut out = [Self::Compute::default(); N];
+        for (k, o) in out.iter_mut().enumerate() {
+            // SAFETY: by the contract.
+            *o = unsafe { p.add(k).read_unaligned() }.widen();
+        }
+        out
+    }
+
+    /// Rounds `v` to the format and writes it to `p .. p + N`.
+    ///
+    /// # Safety
+    /// `p .. p + N` must be writable and unaliased; `HW` as for [`Stored::load`].
+    #[inline(always)]
+    unsafe fn store<const N: usize, const HW: bool>(v: [Self::Compute; N], p: *mut Self) {
+        for (k, &x) in v.iter().enumerate() {
+            // SAFETY: by the contract.
+            unsafe { p.add(k).write_unaligned(Self::narrow(x)) };
+        }
+    }
+}
+
+macro_rules! stored_as_itself {
+    ($t:ty) => {
+        impl Stored for $t {
+            type Compute = $t;
+            const BYTES: usize = <$t as Real>::BYTES;
+            const NAME: &'static str = <$t as Real>::NAME;
+            #[inline(always)]
+            fn widen(self) -> $t {
+                self
+            }
+            #[inline(always)]
+            fn narrow(v: $t) -> $t {
+                v
+            }
+            #[inline(always)]
+            unsafe fn load<const N: usize, const HW: bool>(p: *const $t) -> [$t; N] {
+                // SAFETY: by the contract; no alignment is assumed.
+                unsafe { std::ptr::read_unaligned(p.cast()) }
+            }
+            #[inline(always)]
+            unsafe fn store<const N: usize, const HW: bool>(v: [$t; N], p: *mut $t) {
+                // SAFETY: by the contract; no alignment is assumed.
+                unsafe { std::ptr::write_unaligned(p.cast(), v) }
+            }
+        }
+    };
+}
+stored_as_itself!(f32);
+stored_as_itself!(f64);
+
+pub mod sixteen;
+pub use sixteen::{F16c, F16s};
