@@ -565,14 +565,15 @@ fn held_plate_phase_lag_in_16_bit_storage_is_that_of_f32() {
         a.push("--in-process".into());
         ok(&coordinator(&a), precision);
         let s = summary_without_timing(&out);
-        s["last_period"]["phase_lag_over_pi"].as_f64().unwrap()
+        let periods = s["per_period"].as_array().unwrap();
+        periods.last().unwrap()["phase_lag_over_pi"].as_f64().unwrap()
     };
     let reference = lag("f32");
     for precision in ["f16s", "f16c"] {
         let got = lag(precision);
         println!(
-            "held plate phase lag/π: f32 {reference:.5}, {precision} {got:.5} ({:+.3} %)",
-            100.0 * (got / reference - 1.0)
+            "held plate phase lag/π: f32 {reference:.6}, {precision} {got:.6} ({:+.2e})",
+            got / reference - 1.0
         );
         assert!(
             (got / reference - 1.0).abs() < 0.01,

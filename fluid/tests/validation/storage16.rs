@@ -32,9 +32,9 @@ fn mass_drift<T: Stored>() -> f64 {
 
 /// Mass over 10⁴ steps. f32 conserves it to round-off (measured −9e-9). The 16-bit formats
 /// do not: every store rounds 19 populations, and the sums drift (measured −3.4e-5 in f16s,
-/// −1.8e-5 in f16c, docs/method.md). The bound, 1e-4 per 10⁴ steps, is what keeps the mean
-/// density of a seed-length run (10⁵ steps) within 0.1 %, where a uniform density offset
-/// changes neither the flow (only ∇p acts) nor, to first order, the forces.
+/// −1.8e-5 in f16c, docs/method.md). The bound, 1e-4 per 10⁴ steps, keeps the mean density
+/// of a seed-length run (10⁵ steps) within 0.1 %: a uniform offset drives no flow (only ∇p
+/// acts), and the forces, linear in ρ, change by the same 0.1 %.
 #[test]
 fn mass_drift_over_ten_thousand_steps() {
     let drift32 = mass_drift::<f32>();

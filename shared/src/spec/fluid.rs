@@ -298,7 +298,23 @@ impl FluidSpec {
     /// (2⁻²⁵), so the small deviations of a slow flow lose their relative precision
     /// (docs/method.md, "16-bit population storage": Taylor–Green at u0 = 1e-4, τ = 0.6
     /// gave ν 19 % low in f16c, 0.4 % in f16s; at u0 = 1e-3, 0.08 %).
+    ///
+    /// Refuses both 16-bit formats with a body force: a steady flow driven by one stops
+    /// short of its steady state when the net change per step falls below half a storage
+    /// ulp (Poiseuille at width 20: 3.5 % L2 error in f16s, 1.8 % in f16c, measured).
     fn check_storage(&self, spec: &Spec) -> Result<(), SpecError> {
+        if self.precision.is_16_bit() && self.body_force != [0.0; 3] {
+            return Err(SpecError::invalid(
+                "fluid.body_force",
+                format!(
+                    "is not supported with fluid.precision = \"{}\": 16-bit storage freezes \
+                     a body-force-driven flow short of its steady state (Poiseuille: 3.5 % \
+                     error in f16s, 1.8 % in f16c; docs/method.md, \"16-bit population \
+                     storage\"); use \"f32\"",
+                    self.precision.as_str()
+                ),
+            ));
+        }
         let u = self.reference_speed(spec);
         if self.precision == Precision::F16c && u < F16C_MIN_SPEED {
             return Err(SpecError::invalid(
@@ -561,6 +577,8 @@ mod tests {
             "actuation.amplitude=0.01",
         ]);
         assert!(e.contains("fluid.precision") && e.contains("f16c"), "{e}");
+        let e = err(&["fluid.precision=\"f16s\"", "fluid.body_force=[1e-6, 0.0, 0.0]"]);
+        assert!(e.contains("fluid.body_force") && e.contains("f16s"), "{e}");
         let ok = |set: &[&str]| {
             let v: Vec<String> = set.iter().map(|s| s.to_string()).collect();
             Spec::from_overrides(&v).unwrap()
