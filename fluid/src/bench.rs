@@ -225,9 +225,8 @@ impl Selection {
             .map(|t| t.trim().to_string())
             .filter(|t| !t.is_empty())
             .collect();
-        let is_precision = |t: &String| {
-            [f32::NAME, f64::NAME, F16s::NAME, F16c::NAME].contains(&t.as_str())
-        };
+        let is_precision =
+            |t: &String| [f32::NAME, f64::NAME, F16s::NAME, F16c::NAME].contains(&t.as_str());
         Selection {
             precisions: terms.iter().filter(|t| is_precision(t)).cloned().collect(),
             cases: terms.into_iter().filter(|t| !is_precision(t)).collect(),
@@ -383,10 +382,22 @@ pub fn run(quick: bool, reps: usize, only: Option<&str>) -> BenchReport {
     let mut builds: Vec<(&str, &str, Build)> = Vec::new();
     macro_rules! every_precision {
         ($name:expr, $t:ident => $build:expr) => {{
-            builds.push(($name, f32::NAME, { type $t = f32; Box::new(move || $build) }));
-            builds.push(($name, f64::NAME, { type $t = f64; Box::new(move || $build) }));
-            builds.push(($name, F16s::NAME, { type $t = F16s; Box::new(move || $build) }));
-            builds.push(($name, F16c::NAME, { type $t = F16c; Box::new(move || $build) }));
+            builds.push(($name, f32::NAME, {
+                type $t = f32;
+                Box::new(move || $build)
+            }));
+            builds.push(($name, f64::NAME, {
+                type $t = f64;
+                Box::new(move || $build)
+            }));
+            builds.push(($name, F16s::NAME, {
+                type $t = F16s;
+                Box::new(move || $build)
+            }));
+            builds.push(($name, F16c::NAME, {
+                type $t = F16c;
+                Box::new(move || $build)
+            }));
         }};
     }
     every_precision!("periodic_box", T => periodic_case::<T>(n, box_steps));

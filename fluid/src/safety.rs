@@ -49,7 +49,11 @@ pub fn check_memory<T: Stored>(
 /// Scans the nodes of `level` in `region` for NaN and Mach > [`MACH_LIMIT`]; the first offender
 /// (in x-fastest order) is reported. One parallel row sweep ([`Level::field_stats`]; a serial
 /// node-by-node scan every 50 steps had cost as much as the refined run's own stepping).
-pub fn check_flow<T: Stored>(level: &Level<T>, name: &str, region: Region) -> Result<(), FluidError> {
+pub fn check_flow<T: Stored>(
+    level: &Level<T>,
+    name: &str,
+    region: Region,
+) -> Result<(), FluidError> {
     match level.field_stats(region).first_unstable {
         Some((cell, why)) => Err(FluidError::Unstable {
             step: level.steps(),

@@ -566,7 +566,9 @@ fn held_plate_phase_lag_in_16_bit_storage_is_that_of_f32() {
         ok(&coordinator(&a), precision);
         let s = summary_without_timing(&out);
         let periods = s["per_period"].as_array().unwrap();
-        periods.last().unwrap()["phase_lag_over_pi"].as_f64().unwrap()
+        periods.last().unwrap()["phase_lag_over_pi"]
+            .as_f64()
+            .unwrap()
     };
     let reference = lag("f32");
     for precision in ["f16s", "f16c"] {

@@ -436,10 +436,26 @@ mod tests {
         assert!(plain32.0.iter().any(|&v| v != 0.0));
         // The 16-bit runs are the f32 run to within their rounding: values up to 0.016 carry
         // a relative error of 2⁻¹¹ (f16s) or 2⁻¹² (f16c) from each of four steps.
-        for (p16, tol) in [(&plain16s.1, 4.0 * 0.016 / 2048.0), (&plain16c.1, 4.0 * 0.016 / 4096.0)] {
-            let worst = p16.iter().zip(&plain32.1).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
-            let at = p16.iter().zip(&plain32.1).position(|(a, b)| (a - b).abs() == worst).unwrap();
-            assert!(worst < tol, "16-bit vs f32: {worst:e} at {at}: {} vs {}", p16[at], plain32.1[at]);
+        for (p16, tol) in [
+            (&plain16s.1, 4.0 * 0.016 / 2048.0),
+            (&plain16c.1, 4.0 * 0.016 / 4096.0),
+        ] {
+            let worst = p16
+                .iter()
+                .zip(&plain32.1)
+                .map(|(a, b)| (a - b).abs())
+                .fold(0.0, f64::max);
+            let at = p16
+                .iter()
+                .zip(&plain32.1)
+                .position(|(a, b)| (a - b).abs() == worst)
+                .unwrap();
+            assert!(
+                worst < tol,
+                "16-bit vs f32: {worst:e} at {at}: {} vs {}",
+                p16[at],
+                plain32.1[at]
+            );
         }
         for simd in paths {
             assert!(run::<f32>(simd) == plain32, "{simd:?} f32");

@@ -181,12 +181,7 @@ pub unsafe fn collide_lanes<S: Stored, const N: usize, const FORCED: bool, const
 /// # Safety
 /// As [`collide_lanes`].
 #[inline(always)]
-pub unsafe fn collide_lanes_where<
-    S: Stored,
-    const N: usize,
-    const FORCED: bool,
-    const HW: bool,
->(
+pub unsafe fn collide_lanes_where<S: Stored, const N: usize, const FORCED: bool, const HW: bool>(
     base: *mut S,
     at: isize,
     src: &[isize; Q],

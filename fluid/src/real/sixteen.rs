@@ -156,7 +156,8 @@ impl Stored for F16s {
             for k in (0..N).step_by(8) {
                 // SAFETY: as in `load`; p + k .. p + k + 8 is writable by the contract.
                 unsafe {
-                    let x = _mm256_mul_ps(_mm256_loadu_ps(v.as_ptr().add(k)), _mm256_set1_ps(SCALE));
+                    let x =
+                        _mm256_mul_ps(_mm256_loadu_ps(v.as_ptr().add(k)), _mm256_set1_ps(SCALE));
                     let h = _mm256_cvtps_ph::<_MM_FROUND_TO_NEAREST_INT>(x);
                     _mm_storeu_si128(p.add(k).cast(), h);
                 }
@@ -287,7 +288,12 @@ mod tests {
                 continue;
             }
             let mid = ((f64::from(a) + f64::from(b)) / 2.0) as f32;
-            for x in [a, mid, f32::from_bits(mid.to_bits() - 1), f32::from_bits(mid.to_bits() + 1)] {
+            for x in [
+                a,
+                mid,
+                f32::from_bits(mid.to_bits() - 1),
+                f32::from_bits(mid.to_bits() + 1),
+            ] {
                 v.push(x);
                 v.push(-x);
             }
@@ -299,7 +305,17 @@ mod tests {
             s ^= s << 5;
             v.push(f32::from_bits(s));
         }
-        v.extend([0.0, -0.0, 1.0, 2.0, 65504.0, 65520.0, 1e30, f32::INFINITY, f32::NAN]);
+        v.extend([
+            0.0,
+            -0.0,
+            1.0,
+            2.0,
+            65504.0,
+            65520.0,
+            1e30,
+            f32::INFINITY,
+            f32::NAN,
+        ]);
         v
     }
 
@@ -362,7 +378,7 @@ mod tests {
             let lo = (values.partition_point(|&v| v <= target) - 1) as u16;
             let hi = (lo + 1).min(0x7FFF);
             let (dl, dh) = (target - fp16c_value(lo), fp16c_value(hi) - target);
-            let pick = if hi == lo || dl < dh || (dl == dh && lo % 2 == 0) {
+            let pick = if hi == lo || dl < dh || (dl == dh && lo.is_multiple_of(2)) {
                 lo
             } else {
                 hi
@@ -383,7 +399,12 @@ mod tests {
             #[target_feature(enable = "avx2,f16c")]
             unsafe fn loads<S: Stored<Compute = f32>, const N: usize>(p: &[S]) -> [[u32; N]; 2] {
                 // SAFETY: p holds at least N values; features checked by the caller.
-                let (hw, sw) = unsafe { (S::load::<N, true>(p.as_ptr()), S::load::<N, false>(p.as_ptr())) };
+                let (hw, sw) = unsafe {
+                    (
+                        S::load::<N, true>(p.as_ptr()),
+                        S::load::<N, false>(p.as_ptr()),
+                    )
+                };
                 [hw.map(f32::to_bits), sw.map(f32::to_bits)]
             }
             #[target_feature(enable = "avx2,f16c")]
@@ -417,7 +438,9 @@ mod tests {
                     assert_eq!(hw, sw, "{} {v:?}", S::NAME);
                 }
             }
-            if std::arch::is_x86_feature_detected!("f16c") && std::arch::is_x86_feature_detected!("avx2") {
+            if std::arch::is_x86_feature_detected!("f16c")
+                && std::arch::is_x86_feature_detected!("avx2")
+            {
                 check(F16s, |h| h & 0x7C00 != 0x7C00);
                 check(F16c, |_| true);
             }

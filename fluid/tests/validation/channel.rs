@@ -140,7 +140,11 @@ fn poiseuille_16_bit_width_20() {
     ];
     let mut from_f32 = vec![];
     for (name, (e, c)) in &runs {
-        let num: f64 = c.u.iter().zip(&f32_profile.u).map(|(x, y)| (x - y).powi(2)).sum();
+        let num: f64 =
+            c.u.iter()
+                .zip(&f32_profile.u)
+                .map(|(x, y)| (x - y).powi(2))
+                .sum();
         let den: f64 = f32_profile.u.iter().map(|x| x * x).sum();
         let rel = (num / den).sqrt();
         println!("Poiseuille width 20 {name}: L2 error {e:.4e}, {rel:.3e} from f32");

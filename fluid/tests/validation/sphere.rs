@@ -110,7 +110,10 @@ fn sphere_small_re20_drag_16_bit() {
         ("f16s", sphere_cd_in::<F16s>(d, re, u, coarse, fine, until)),
         ("f16c", sphere_cd_in::<F16c>(d, re, u, coarse, fine, until)),
     ] {
-        println!("{name}: C_D = {cd:.4}, {:+.3} % from f32 ({f32_cd:.4})", 100.0 * (cd / f32_cd - 1.0));
+        println!(
+            "{name}: C_D = {cd:.4}, {:+.3} % from f32 ({f32_cd:.4})",
+            100.0 * (cd / f32_cd - 1.0)
+        );
         assert_within_5_percent(re, cd);
     }
 }

@@ -64,7 +64,6 @@ fn taylor_green_viscosity_within_1_percent() {
     }
 }
 
-
 /// Issue 12: both 16-bit formats within 1 % of the set ν and of the f32 fit, away from τ = ½.
 #[test]
 fn taylor_green_viscosity_16_bit_within_1_percent() {

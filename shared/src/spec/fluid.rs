@@ -577,7 +577,10 @@ mod tests {
             "actuation.amplitude=0.01",
         ]);
         assert!(e.contains("fluid.precision") && e.contains("f16c"), "{e}");
-        let e = err(&["fluid.precision=\"f16s\"", "fluid.body_force=[1e-6, 0.0, 0.0]"]);
+        let e = err(&[
+            "fluid.precision=\"f16s\"",
+            "fluid.body_force=[1e-6, 0.0, 0.0]",
+        ]);
         assert!(e.contains("fluid.body_force") && e.contains("f16s"), "{e}");
         let ok = |set: &[&str]| {
             let v: Vec<String> = set.iter().map(|s| s.to_string()).collect();
