@@ -2,8 +2,8 @@
 //! (eqs. 44–46), trailing-edge and centre-of-mass displacement, trailing-edge angle, centre-line
 //! curvature and local moment EI(x) κ(x), and total external force and moment.
 
-use crate::forces::dot;
 use crate::pipeline::Plate;
+use nalgebra::Vector3;
 use serde::Serialize;
 
 /// One sample of the scalar diagnostics.
@@ -33,14 +33,6 @@ pub struct Sample {
     pub ext_moment: [f64; 3],
 }
 
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-
 /// The scalar diagnostics of `plate` now.
 pub fn sample(plate: &Plate) -> Sample {
     let l = plate.lattice();
@@ -59,14 +51,18 @@ pub fn sample(plate: &Plate) -> Sample {
             for c in 0..3 {
                 le_force[c] += fe[v][c];
             }
-            le_power += dot(fe[v], vel[v]);
+            le_power += Vector3::from(fe[v]).dot(&Vector3::from(vel[v]));
             if l.plate_node[v] {
                 le_z += pos[v][2];
                 n_le += 1.0;
             }
         }
     }
-    let moment_power = fm.iter().zip(vel).map(|(f, v)| dot(*f, *v)).sum();
+    let moment_power = fm
+        .iter()
+        .zip(vel)
+        .map(|(f, v)| Vector3::from(*f).dot(&Vector3::from(*v)))
+        .sum();
     let total_mass: f64 = l.mass.iter().sum();
     let mut com = [0.0; 3];
     let mut comv = [0.0; 3];
@@ -80,8 +76,8 @@ pub fn sample(plate: &Plate) -> Sample {
     let mut ext_force = [0.0; 3];
     let mut ext_moment = [0.0; 3];
     for v in 0..l.len() {
-        let arm = [pos[v][0] - c0[0], pos[v][1] - c0[1], pos[v][2] - c0[2]];
-        let m = cross(arm, ext[v]);
+        let arm = Vector3::from(pos[v]) - Vector3::from(c0);
+        let m = arm.cross(&Vector3::from(ext[v]));
         for c in 0..3 {
             ext_force[c] += ext[v][c];
             ext_moment[c] += m[c];

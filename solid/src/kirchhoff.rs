@@ -9,6 +9,12 @@
 //! with Gauss–Legendre quadrature (40 × 40 points) on the mapped square. It shares no code
 //! with the lattice model and is used to calibrate the sloped-edge bending units of §2.2.2
 //! ([`crate::statics::calibrate_sloped_edges`]) and to test the plate.
+//!
+//! The dense solve is nalgebra's Cholesky factorisation. The Legendre recurrence is written
+//! here because the basis needs P_n with its first two derivatives, and the Gauss–Legendre rule
+//! finds its nodes with the same recurrence (Newton on P_40): nalgebra has neither.
+
+use nalgebra::{Cholesky, DMatrix, DVector};
 
 /// Legendre P_n(t) and its first two derivatives.
 fn legendre(n: usize, t: f64) -> (f64, f64, f64) {
@@ -103,12 +109,17 @@ impl TrapezoidPlate {
 
     /// Solves for a total end line load `end_load` spread uniformly over x = L and a uniform
     /// pressure `pressure`, with `nx` × `ny` trial functions.
+    ///
+    /// # Panics
+    /// When round-off leaves the Ritz stiffness not positive definite (its condition grows with
+    /// the number of trial functions).
     pub fn solve(&self, end_load: f64, pressure: f64, nx: usize, ny: usize) -> PlateSolution {
         let nb = nx * ny;
         let (l, d, nu) = (self.length, self.rigidity, self.poisson);
         let q = gauss_legendre(40);
-        let mut k = vec![0.0; nb * nb];
-        let mut f = vec![0.0; nb];
+        // Only the lower triangle of K is assembled: the Cholesky factorisation reads no more.
+        let mut k = DMatrix::<f64>::zeros(nb, nb);
+        let mut f = DVector::<f64>::zeros(nb);
         let mut b = Vec::with_capacity(nb);
         for &(tx, wx) in &q {
             let x = 0.5 * l * (tx + 1.0);
@@ -123,7 +134,7 @@ impl TrapezoidPlate {
                         let bj = b[j];
                         let e = (bi[1] + bi[2]) * (bj[1] + bj[2])
                             - (1.0 - nu) * (bi[1] * bj[2] + bi[2] * bj[1] - 2.0 * bi[3] * bj[3]);
-                        k[i * nb + j] += d * e * wgt;
+                        k[(j, i)] += d * e * wgt;
                     }
                 }
             }
@@ -135,16 +146,16 @@ impl TrapezoidPlate {
                 *fi += end_load / wt * bi[0] * wy * 0.5 * wt;
             }
         }
-        for i in 0..nb {
-            for j in 0..i {
-                k[i * nb + j] = k[j * nb + i];
-            }
-        }
+        // Positive definite: the energy of every trial function is positive because each one is
+        // clamped at x = 0 (no rigid-body motion is left).
+        let coefficients = Cholesky::new(k)
+            .expect("the Ritz stiffness of a clamped plate is positive definite")
+            .solve(&f);
         PlateSolution {
             plate: *self,
             nx,
             ny,
-            coefficients: cholesky_solve(&k, &f, nb),
+            coefficients: coefficients.as_slice().to_vec(),
         }
     }
 }
@@ -159,39 +170,4 @@ impl PlateSolution {
             .map(|(bi, a)| bi[0] * a)
             .sum()
     }
-}
-
-fn cholesky_solve(k: &[f64], f: &[f64], n: usize) -> Vec<f64> {
-    let mut l = k.to_vec();
-    for j in 0..n {
-        let mut s = l[j * n + j];
-        for kk in 0..j {
-            s -= l[j * n + kk] * l[j * n + kk];
-        }
-        let dj = s.sqrt();
-        l[j * n + j] = dj;
-        for i in j + 1..n {
-            let mut s = l[i * n + j];
-            for kk in 0..j {
-                s -= l[i * n + kk] * l[j * n + kk];
-            }
-            l[i * n + j] = s / dj;
-        }
-    }
-    let mut a = f.to_vec();
-    for i in 0..n {
-        let mut s = a[i];
-        for kk in 0..i {
-            s -= l[i * n + kk] * a[kk];
-        }
-        a[i] = s / l[i * n + i];
-    }
-    for i in (0..n).rev() {
-        let mut s = a[i];
-        for kk in i + 1..n {
-            s -= l[kk * n + i] * a[kk];
-        }
-        a[i] = s / l[i * n + i];
-    }
-    a
 }

@@ -20,6 +20,7 @@ use crate::error::SolidError;
 use crate::forces;
 use crate::integrate;
 use crate::lattice::{Lattice, LatticeShape};
+use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 use shared::spec::Spec;
 
@@ -503,7 +504,7 @@ impl Plate {
             .vel
             .iter()
             .zip(&self.lattice.mass)
-            .map(|(v, m)| 0.5 * m * forces::dot(*v, *v))
+            .map(|(v, m)| 0.5 * m * Vector3::from(*v).norm_squared())
             .sum()
     }
 

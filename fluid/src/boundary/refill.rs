@@ -16,12 +16,17 @@
 //! A node is swept when its signed distance to a triangle's plane changes sign between the old
 //! and new positions while its projection lies inside the new (or old) triangle. This assumes
 //! the surface moves less than one lattice spacing per step, which the Mach limit guarantees.
+//!
+//! The vector algebra is nalgebra's. The sweep test (signed distance to a triangle's plane,
+//! barycentric weights of the projection) is written out because it must share the sign rule
+//! of [`crate::surface::link_crossing`]: a node on the plane belongs to the normal side.
 
 use crate::collision::equilibrium;
 use crate::lattice::{C, Q};
 use crate::level::Level;
 use crate::real::Real;
 use crate::surface::{clamp_bary, gather_by_triangle, is_crossing, linear, wrap, Crossing};
+use nalgebra::Vector3;
 use shared::spec::{MomentumExchange, Refill};
 use std::cell::RefCell;
 
@@ -46,34 +51,26 @@ thread_local! {
     static SWEPT_PARTS: RefCell<Vec<Vec<Swept>>> = const { RefCell::new(Vec::new()) };
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt().max(1e-300)
+/// Length of a triangle's normal `n`, kept off zero so a degenerate triangle gives no NaN.
+fn normal_length(n: &Vector3<f64>) -> f64 {
+    n.norm().max(1e-300)
 }
 
 /// Signed distance of `p` to the plane of (a, b, c) and the barycentric (u, v) of its projection.
-fn plane_and_bary(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> (f64, f64, f64) {
-    let e1 = sub(b, a);
-    let e2 = sub(c, a);
-    let n = cross(e1, e2);
-    let nn = norm(n);
-    let s = sub(p, a);
-    let dist = dot(s, n) / nn;
+fn plane_and_bary(
+    p: Vector3<f64>,
+    a: Vector3<f64>,
+    b: Vector3<f64>,
+    c: Vector3<f64>,
+) -> (f64, f64, f64) {
+    let e1 = b - a;
+    let e2 = c - a;
+    let n = e1.cross(&e2);
+    let s = p - a;
+    let dist = s.dot(&n) / normal_length(&n);
     // Barycentric of the projection by the standard Gram solve.
-    let (d11, d12, d22) = (dot(e1, e1), dot(e1, e2), dot(e2, e2));
-    let (s1, s2) = (dot(s, e1), dot(s, e2));
+    let (d11, d12, d22) = (e1.dot(&e1), e1.dot(&e2), e2.dot(&e2));
+    let (s1, s2) = (s.dot(&e1), s.dot(&e2));
     let det = d11 * d22 - d12 * d12;
     let u = (d22 * s1 - d12 * s2) / det;
     let v = (d11 * s2 - d12 * s1) / det;
@@ -102,8 +99,8 @@ pub fn refill_swept_nodes<T: Real>(
     let dims = level.dims();
     gather_by_triangle(triangles.len(), &SWEPT_PARTS, swept, |t, part| {
         let tri = triangles[t];
-        let [a0, b0, c0] = tri.map(|k| old[k as usize]);
-        let [a1, b1, c1] = tri.map(|k| new[k as usize]);
+        let [a0, b0, c0] = tri.map(|k| Vector3::from(old[k as usize]));
+        let [a1, b1, c1] = tri.map(|k| Vector3::from(new[k as usize]));
         if a0 == a1 && b0 == b1 && c0 == c1 {
             return;
         }
@@ -117,7 +114,7 @@ pub fn refill_swept_nodes<T: Real>(
         for z in lo[2]..=hi[2] {
             for y in lo[1]..=hi[1] {
                 for x in lo[0]..=hi[0] {
-                    let p = [x as f64, y as f64, z as f64];
+                    let p = Vector3::new(x as f64, y as f64, z as f64);
                     let (d0, u0, v0) = plane_and_bary(p, a0, b0, c0);
                     let (d1, u1, v1) = plane_and_bary(p, a1, b1, c1);
                     if (d0 >= 0.0) == (d1 >= 0.0) {
@@ -128,14 +125,14 @@ pub fn refill_swept_nodes<T: Real>(
                         continue;
                     }
                     let node = wrap(dims, [x, y, z]);
-                    let n = cross(sub(b1, a1), sub(c1, a1));
-                    let side = d1.signum() / norm(n);
+                    let n = (b1 - a1).cross(&(c1 - a1));
+                    let side = d1.signum() / normal_length(&n);
                     part.push(Swept {
                         key: linear(dims, node),
                         node,
                         triangle: t as u32,
                         bary: clamp_bary(u1, v1),
-                        normal: n.map(|v| v * side),
+                        normal: (n * side).into(),
                         distance: d1.abs(),
                     });
                 }
@@ -237,12 +234,12 @@ fn extrapolated<T: Real>(
     let dims = level.dims();
     let mut best: Option<(f64, usize, [i64; 3], f64)> = None;
     for (i, c) in C.iter().enumerate().skip(1) {
-        let cf = c.map(f64::from);
-        let along = dot(cf, s.normal);
+        let cf = Vector3::from(c.map(f64::from));
+        let along = cf.dot(&Vector3::from(s.normal));
         if along <= 1e-12 || is_crossing(crossings, s.key, i as u8) {
             continue;
         }
-        let cosine = along / norm(cf);
+        let cosine = along / cf.norm();
         if best.is_some_and(|b| b.0 >= cosine) {
             continue;
         }

@@ -8,8 +8,14 @@
 //! the gap between two triangles) and then deduplicated: one crossing per link, the nearest
 //! (smallest q), ties to the lower triangle index. Node coordinates wrap periodically, so a
 //! surface may span the box.
+//!
+//! The vector algebra is nalgebra's; the segment–triangle test (Möller–Trumbore) is written
+//! here because its inclusive edge tolerance and its rule for nodes on the surface
+//! ([`link_crossing`]) decide which links are found, and a geometry crate's ray cast brings
+//! tolerances of its own.
 
 use crate::lattice::{C, Q};
+use nalgebra::Vector3;
 use rayon::prelude::*;
 use std::cell::RefCell;
 use std::thread::LocalKey;
@@ -35,23 +41,6 @@ pub struct Crossing {
 /// Tolerance of the inside-triangle test, in barycentric units.
 const EDGE_TOL: f64 = 1e-9;
 
-#[inline]
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-#[inline]
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-#[inline]
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
 /// Möller–Trumbore: where the segment o → o + d meets triangle (a, b, c), as (t, u, v) with the
 /// point o + t d = (1−u−v) a + u b + v c; `None` if parallel or outside.
 pub fn segment_triangle(
@@ -61,25 +50,26 @@ pub fn segment_triangle(
     b: [f64; 3],
     c: [f64; 3],
 ) -> Option<(f64, f64, f64)> {
-    let e1 = sub(b, a);
-    let e2 = sub(c, a);
-    let p = cross(d, e2);
-    let det = dot(e1, p);
+    let [o, d, a, b, c] = [o, d, a, b, c].map(Vector3::from);
+    let e1 = b - a;
+    let e2 = c - a;
+    let p = d.cross(&e2);
+    let det = e1.dot(&p);
     if det.abs() < 1e-14 {
         return None;
     }
     let inv = 1.0 / det;
-    let s = sub(o, a);
-    let u = dot(s, p) * inv;
+    let s = o - a;
+    let u = s.dot(&p) * inv;
     if !(-EDGE_TOL..=1.0 + EDGE_TOL).contains(&u) {
         return None;
     }
-    let qv = cross(s, e1);
-    let v = dot(d, qv) * inv;
+    let qv = s.cross(&e1);
+    let v = d.dot(&qv) * inv;
     if v < -EDGE_TOL || u + v > 1.0 + EDGE_TOL {
         return None;
     }
-    let t = dot(e2, qv) * inv;
+    let t = e2.dot(&qv) * inv;
     Some((t, u, v))
 }
 
@@ -102,7 +92,8 @@ pub fn link_crossing(
     c: [f64; 3],
 ) -> Option<(f64, f64, f64)> {
     let (q, u, v) = segment_triangle(o, d, a, b, c)?;
-    let towards_normal = dot(d, cross(sub(b, a), sub(c, a))) > 0.0;
+    let [d, a, b, c] = [d, a, b, c].map(Vector3::from);
+    let towards_normal = d.dot(&(b - a).cross(&(c - a))) > 0.0;
     if q.abs() <= ON_SURFACE_TOL {
         // Start on the surface, so on the normal side: a crossing only when heading away.
         (!towards_normal).then_some((0.0, u, v))
@@ -212,16 +203,17 @@ fn triangle_crossings(
         lo[k] = mn.floor() as i64 - 1;
         hi[k] = mx.ceil() as i64 + 1;
     }
-    let n = cross(sub(b, a), sub(c, a));
-    let margin = 1e-9 * dot(n, n).sqrt();
+    let va = Vector3::from(a);
+    let n = (Vector3::from(b) - va).cross(&(Vector3::from(c) - va));
+    let margin = 1e-9 * n.norm();
     let dirs: [[f64; 3]; Q] = C.map(|ci| ci.map(f64::from));
-    let reach_dir: [f64; Q] = dirs.map(|d| dot(n, d));
+    let reach_dir: [f64; Q] = dirs.map(|d| n.dot(&Vector3::from(d)));
     let reach = reach_dir.iter().fold(0.0f64, |m, r| m.max(r.abs())) + margin;
     for z in lo[2]..=hi[2] {
         for y in lo[1]..=hi[1] {
             for x in lo[0]..=hi[0] {
                 let o = [x as f64, y as f64, z as f64];
-                let d0 = dot(n, sub(o, a));
+                let d0 = n.dot(&(Vector3::from(o) - va));
                 if d0.abs() > reach {
                     continue;
                 }
@@ -267,6 +259,8 @@ pub fn is_crossing(list: &[Crossing], key: usize, dir: u8) -> bool {
 
 /// Triangle meshes the tests and the standalone mode use.
 pub mod mesh {
+    use nalgebra::Vector3;
+
     /// A flat rectangle from `corner` spanned by `edge_a` and `edge_b`, split into `na × nb`
     /// cells of two triangles each. Returns (vertices, triangles).
     pub fn rectangle(
@@ -338,12 +332,9 @@ pub mod mesh {
             [8, 6, 7],
             [9, 8, 1],
         ];
-        let norm = |a: [f64; 3]| {
-            let l = (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
-            [a[0] / l, a[1] / l, a[2] / l]
-        };
+        let unit = |a: [f64; 3]| -> [f64; 3] { Vector3::from(a).normalize().into() };
         for x in v.iter_mut() {
-            *x = norm(*x);
+            *x = unit(*x);
         }
         for _ in 0..levels {
             let mut cache = std::collections::HashMap::new();
@@ -351,11 +342,7 @@ pub mod mesh {
                 let key = (a.min(b), a.max(b));
                 *cache.entry(key).or_insert_with(|| {
                     let (pa, pb) = (v[a as usize], v[b as usize]);
-                    v.push(norm([
-                        (pa[0] + pb[0]) / 2.0,
-                        (pa[1] + pb[1]) / 2.0,
-                        (pa[2] + pb[2]) / 2.0,
-                    ]));
+                    v.push(unit(((Vector3::from(pa) + Vector3::from(pb)) / 2.0).into()));
                     (v.len() - 1) as u32
                 })
             };
@@ -506,7 +493,7 @@ mod tests {
         find_crossings([16, 16, 16], &t, &v, &mut out);
         let inside = |n: [i64; 3]| {
             let d = [n[0] as f64 - 8.2, n[1] as f64 - 8.1, n[2] as f64 - 7.9];
-            dot(d, d).sqrt()
+            Vector3::from(d).norm()
         };
         // Count links leaving a node inside and arriving outside the polyhedron's inscribed
         // radius: each must be in the list.

@@ -4,29 +4,25 @@
 //! (The seed's eq. 15 prints cos θ / r_ij² where the gradient has cos θ r_ik / r_ij; the
 //! energy (14) decides.)
 
-use super::{add_to, dot, sub};
+use super::{add, at};
 
 /// Adds the bending forces of `units` (j, i, k) into `force`.
 pub fn add_bend_forces(units: &[[u32; 3]], k: &[f64], pos: &[[f64; 3]], force: &mut [[f64; 3]]) {
     for (u, &kb) in units.iter().zip(k) {
         let (j, i, kk) = (u[0] as usize, u[1] as usize, u[2] as usize);
-        let a = sub(pos[j], pos[i]);
-        let b = sub(pos[kk], pos[i]);
-        let la2 = dot(a, a);
-        let lb2 = dot(b, b);
+        let a = at(pos, j) - at(pos, i);
+        let b = at(pos, kk) - at(pos, i);
+        let la2 = a.norm_squared();
+        let lb2 = b.norm_squared();
         let inv = 1.0 / (la2 * lb2).sqrt();
-        let c = dot(a, b) * inv;
+        let c = a.dot(&b) * inv;
         // ∂cos/∂r_j = b/(|a||b|) − cos a/|a|²,  ∂cos/∂r_k = a/(|a||b|) − cos b/|b|².
-        let mut fj = [0.0; 3];
-        add_to(&mut fj, b, -kb * inv);
-        add_to(&mut fj, a, kb * c / la2);
-        let mut fk = [0.0; 3];
-        add_to(&mut fk, a, -kb * inv);
-        add_to(&mut fk, b, kb * c / lb2);
-        add_to(&mut force[j], fj, 1.0);
-        add_to(&mut force[kk], fk, 1.0);
-        add_to(&mut force[i], fj, -1.0);
-        add_to(&mut force[i], fk, -1.0);
+        let fj = b * (-kb * inv) + a * (kb * c / la2);
+        let fk = a * (-kb * inv) + b * (kb * c / lb2);
+        add(&mut force[j], fj);
+        add(&mut force[kk], fk);
+        add(&mut force[i], -fj);
+        add(&mut force[i], -fk);
     }
 }
 
@@ -34,9 +30,9 @@ pub fn add_bend_forces(units: &[[u32; 3]], k: &[f64], pos: &[[f64; 3]], force: &
 pub fn bend_energy(units: &[[u32; 3]], k: &[f64], pos: &[[f64; 3]]) -> f64 {
     let mut e = 0.0;
     for (u, &kb) in units.iter().zip(k) {
-        let a = sub(pos[u[0] as usize], pos[u[1] as usize]);
-        let b = sub(pos[u[2] as usize], pos[u[1] as usize]);
-        e += kb * (1.0 + dot(a, b) / (dot(a, a) * dot(b, b)).sqrt());
+        let a = at(pos, u[0] as usize) - at(pos, u[1] as usize);
+        let b = at(pos, u[2] as usize) - at(pos, u[1] as usize);
+        e += kb * (1.0 + a.dot(&b) / (a.norm_squared() * b.norm_squared()).sqrt());
     }
     e
 }

@@ -1,7 +1,7 @@
 //! Dashpots, eq. (18): F_ij = −α (v_ij · r̂_ij) r̂_ij between neighbours, with the half-step
 //! velocity (seed §2.1.2, step 3 of the velocity Verlet scheme).
 
-use super::{add_to, dot, sub};
+use super::{add, at};
 
 /// Adds the dashpot forces of `links` (coefficient `alpha[l]`) into `force`.
 pub fn add_dashpot_forces(
@@ -13,11 +13,11 @@ pub fn add_dashpot_forces(
 ) {
     for (l, &c) in links.iter().zip(alpha) {
         let (a, b) = (l[0] as usize, l[1] as usize);
-        let d = sub(pos[b], pos[a]);
-        let r2 = dot(d, d);
+        let d = at(pos, b) - at(pos, a);
+        let r2 = d.norm_squared();
         // Separation speed along the link, (v_b − v_a)·r̂; the force resists it.
-        let s = c * dot(sub(vel[b], vel[a]), d) / r2;
-        add_to(&mut force[a], d, s);
-        add_to(&mut force[b], d, -s);
+        let s = c * (at(vel, b) - at(vel, a)).dot(&d) / r2;
+        add(&mut force[a], d * s);
+        add(&mut force[b], d * -s);
     }
 }

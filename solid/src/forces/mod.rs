@@ -12,19 +12,16 @@ pub use dashpot::add_dashpot_forces;
 pub use moment::add_moment_forces;
 pub use stretch::{add_stretch_forces, stretch_energy};
 
+use nalgebra::Vector3;
+
+/// Node `n` of `pos`: the kernels compute in nalgebra vectors, the plate stores `[f64; 3]`.
 #[inline]
-pub(crate) fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+fn at(pos: &[[f64; 3]], n: usize) -> Vector3<f64> {
+    Vector3::from(pos[n])
 }
 
+/// Adds `f` to the stored force `acc`.
 #[inline]
-pub(crate) fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-
-#[inline]
-pub(crate) fn add_to(f: &mut [f64; 3], v: [f64; 3], s: f64) {
-    f[0] += v[0] * s;
-    f[1] += v[1] * s;
-    f[2] += v[2] * s;
+fn add(acc: &mut [f64; 3], f: Vector3<f64>) {
+    *acc = (Vector3::from(*acc) + f).into();
 }
