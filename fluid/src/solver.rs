@@ -1,12 +1,12 @@
 //! The surface-coupled solver one fluid step at a time: the API the coordinator drives and the
 //! standalone mode uses. See the crate doc for the step.
 
-use crate::boundary::{bounce_back, refill_swept_nodes, BounceScratch, Swept};
+use crate::boundary::{bounce_back, refill_swept_nodes, BounceScratch, RefillInputs, Swept};
 use crate::error::FluidError;
 use crate::level::Level;
 use crate::moments::Region;
 use crate::real::Real;
-use crate::refinement::Refinement;
+use crate::refinement::{CoarseState, Refinement};
 use crate::safety;
 use crate::surface::{find_crossings, Crossing};
 use serde::{Deserialize, Serialize};
@@ -76,15 +76,17 @@ pub struct SolverState {
     pub populations: Vec<f64>,
     /// Surface positions of the last step, if any.
     pub previous: Option<Vec<[f64; 3]>>,
-    /// Coarse level: (steps, raw storage, interface mass imbalance), with two levels.
-    pub coarse: Option<(u64, Vec<f64>, Vec<f64>)>,
+    /// The coarse level, with two levels.
+    pub coarse: Option<CoarseState>,
     /// Links of the last step still being ramped in: (node index, direction, age).
     pub young_links: Vec<(usize, u8, u32)>,
 }
 
 impl<T: Real> SurfaceSolver<T> {
-    /// A solver on a `dims` box (memory checked first), viscosity `nu`, body force `force`,
-    /// initial uniform velocity `free_stream`, with a surface of `triangles` over `nodes` nodes.
+    /// [`SurfaceSolver::with_config`] with positional arguments and no memory limit: a
+    /// `dims` box, viscosity `nu`, body force `force`, initial uniform velocity `free_stream`,
+    /// node (0, 0, 0) at `origin`. Callers name the fields with [`LevelConfig`] instead; this
+    /// form stays while `bench.rs` uses it.
     pub fn new(
         dims: [usize; 3],
         nu: f64,
@@ -105,7 +107,8 @@ impl<T: Real> SurfaceSolver<T> {
         Self::with_config(&config, triangles, nodes)
     }
 
-    /// A solver as [`LevelConfig`] describes it.
+    /// A solver as [`LevelConfig`] describes it (memory checked first), with a surface of
+    /// `triangles` over `nodes` nodes.
     pub fn with_config(
         config: &LevelConfig,
         triangles: Vec<[u32; 3]>,
@@ -343,15 +346,17 @@ impl<T: Real> SurfaceSolver<T> {
         self.last_refilled = match &self.previous {
             Some(old) => refill_swept_nodes(
                 &mut self.level,
-                &self.triangles,
-                old,
-                &self.local,
-                velocities,
-                &self.crossings,
+                &RefillInputs {
+                    triangles: &self.triangles,
+                    old,
+                    new: &self.local,
+                    velocities,
+                    crossings: &self.crossings,
+                    scheme: self.refill,
+                    exchange: self.exchange,
+                },
                 &mut self.forces,
                 &mut self.swept,
-                self.refill,
-                self.exchange,
             ),
             None => 0,
         };

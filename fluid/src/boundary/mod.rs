@@ -7,7 +7,7 @@
 
 mod refill;
 
-pub use refill::{refill_swept_nodes, Swept};
+pub use refill::{refill_swept_nodes, RefillInputs, Swept};
 
 use crate::lattice::{opposite, C, W};
 use crate::level::Level;

@@ -77,25 +77,47 @@ fn plane_and_bary(
     (dist, u, v)
 }
 
-/// Finds nodes swept between `old` and `new` positions, refills them by `scheme`, adds the
-/// momentum change (booked as `exchange` says) to `forces`, and returns how many nodes were
-/// refilled. `crossings` must already be those of
-/// the new positions. The sweep test runs over the triangles in parallel; the refill itself
-/// (a few hundred nodes a step, each adding to the surface forces) stays in node order on one
-/// thread, so the result does not depend on the thread count.
-#[allow(clippy::too_many_arguments)]
+/// What the refill of one step reads: the surface's move and the schemes.
+#[derive(Debug, Clone, Copy)]
+pub struct RefillInputs<'a> {
+    /// The surface triangles (node indices).
+    pub triangles: &'a [[u32; 3]],
+    /// Node positions at the step before, in the level's lattice coordinates.
+    pub old: &'a [[f64; 3]],
+    /// Node positions now.
+    pub new: &'a [[f64; 3]],
+    /// Node velocities now (the wall velocity of the refilled fluid).
+    pub velocities: &'a [[f64; 3]],
+    /// The links the surface cuts at `new`, sorted as [`crate::surface::find_crossings`]
+    /// leaves them.
+    pub crossings: &'a [Crossing],
+    /// How a swept node is refilled.
+    pub scheme: Refill,
+    /// How its momentum change is booked.
+    pub exchange: MomentumExchange,
+}
+
+/// Finds the nodes swept between `inputs.old` and `inputs.new`, refills them by
+/// `inputs.scheme`, adds the momentum change (booked as `inputs.exchange` says) to `forces`,
+/// lists them in `swept` (sorted by node), and returns how many nodes were refilled. The sweep
+/// test runs over the triangles in parallel; the refill itself (a few hundred nodes a step,
+/// each adding to the surface forces) stays in node order on one thread, so the result does
+/// not depend on the thread count.
 pub fn refill_swept_nodes<T: Real>(
     level: &mut Level<T>,
-    triangles: &[[u32; 3]],
-    old: &[[f64; 3]],
-    new: &[[f64; 3]],
-    velocities: &[[f64; 3]],
-    crossings: &[Crossing],
+    inputs: &RefillInputs,
     forces: &mut [[f64; 3]],
     swept: &mut Vec<Swept>,
-    scheme: Refill,
-    exchange: MomentumExchange,
 ) -> usize {
+    let RefillInputs {
+        triangles,
+        old,
+        new,
+        velocities,
+        crossings,
+        scheme,
+        exchange,
+    } = *inputs;
     let dims = level.dims();
     gather_by_triangle(triangles.len(), &SWEPT_PARTS, swept, |t, part| {
         let tri = triangles[t];

@@ -53,6 +53,7 @@ use crate::level::Level;
 use crate::nodes::{NodeSet, Slots};
 use crate::real::Real;
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 use std::collections::HashMap;
 
 /// Interface cells per parallel task.
@@ -68,6 +69,18 @@ struct Crossings {
     from_outside: u32,
     /// Bit i set: the direction-i population leaves for a coarse cell outside the fine box.
     to_outside: u32,
+}
+
+/// What a checkpoint keeps of the coarse level ([`Refinement::state`]). The field order is the
+/// checkpoint layout (bincode writes fields in declaration order).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CoarseState {
+    /// Coarse steps taken.
+    pub steps: u64,
+    /// Raw coarse population storage, widened to f64 (exact for f32).
+    pub populations: Vec<f64>,
+    /// Per interface cell: the mass imbalance of stage 1, which stage 5 takes back.
+    pub imbalance: Vec<f64>,
 }
 
 /// The coarse level and the coupling data of a two-level grid.
@@ -94,8 +107,9 @@ pub struct Refinement<T: Real> {
     /// Per interface cell: Σ over populations leaving the fine box of (coarse − exploded)
     /// post-collision value, the density the coarse side gains over the fine side's loss.
     imbalance: Vec<f64>,
-    /// Per ghost: what its post-collision slots get after the fine kernel (stage 3 or 4).
-    saved: Vec<[T; Q]>,
+    /// Per ghost, in `ghosts` order: its exploded post-collision populations, built in stage 1
+    /// and written into its post-collision slots after the first fine step (stage 3).
+    exploded_ghosts: Vec<[T; Q]>,
     coalesced: Vec<[f64; Q]>,
     /// Interior coarse cells the interface reads, and their eight fine cells each.
     restricted_nodes: NodeSet,
@@ -224,7 +238,7 @@ impl<T: Real> Refinement<T> {
             exploded: vec![[0.0; Q]; explode_cells.len()],
             axis_neighbours,
             imbalance: vec![0.0; interface.len()],
-            saved: vec![[T::default(); Q]; ghost_cells.len()],
+            exploded_ghosts: vec![[T::default(); Q]; ghost_cells.len()],
             coalesced: vec![[0.0; Q]; interface.len()],
             ghosts: NodeSet::new(fine, &ghost_cells),
             two_step,
@@ -261,26 +275,29 @@ impl<T: Real> Refinement<T> {
         &self.coarse
     }
 
-    /// (steps, raw coarse storage, interface imbalance) for checkpoints.
-    pub fn state(&self) -> (u64, Vec<f64>, Vec<f64>) {
-        (
-            self.coarse.steps(),
-            self.coarse
+    /// The coarse level's evolving state, for checkpoints.
+    pub fn state(&self) -> CoarseState {
+        CoarseState {
+            steps: self.coarse.steps(),
+            populations: self
+                .coarse
                 .populations()
                 .raw()
                 .iter()
                 .map(|v| v.to_f64())
                 .collect(),
-            self.imbalance.clone(),
-        )
+            imbalance: self.imbalance.clone(),
+        }
     }
 
     /// Restores [`Refinement::state`]; false if the sizes do not match.
-    pub fn restore(&mut self, s: &(u64, Vec<f64>, Vec<f64>)) -> bool {
-        if s.2.len() != self.imbalance.len() || !self.coarse.restore(&s.1, s.0) {
+    pub fn restore(&mut self, s: &CoarseState) -> bool {
+        if s.imbalance.len() != self.imbalance.len()
+            || !self.coarse.restore(&s.populations, s.steps)
+        {
             return false;
         }
-        self.imbalance.copy_from_slice(&s.2);
+        self.imbalance.copy_from_slice(&s.imbalance);
         true
     }
 
@@ -325,10 +342,10 @@ impl<T: Real> Refinement<T> {
                 .par_iter()
                 .zip(&self.axis_neighbours)
                 .zip(self.imbalance.par_iter_mut())
-                .zip(self.saved.par_chunks_mut(8))
+                .zip(self.exploded_ghosts.par_chunks_mut(8))
                 .with_min_len(CELLS_PER_TASK)
                 .enumerate()
-                .for_each(|(k, (((cell, nb), imb), saved))| {
+                .for_each(|(k, (((cell, nb), imb), ghost_values))| {
                     let g = coarse.gather(set, Slots::Incoming, k);
                     let c = collide(&g, crelax);
                     // What the coarse cell sends out of the fine box, less its own density;
@@ -350,7 +367,7 @@ impl<T: Real> Refinement<T> {
                         }
                     }
                     let e = &exploded[k];
-                    for (b, out) in saved.iter_mut().enumerate() {
+                    for (b, out) in ghost_values.iter_mut().enumerate() {
                         let mut side = [-1.0; 3];
                         for (a, s) in side.iter_mut().enumerate() {
                             if (b >> a) & 1 == 1 {
@@ -396,7 +413,7 @@ impl<T: Real> Refinement<T> {
             self.restrict(fine);
         } else {
             // 3. the ghosts' post-collision populations are the exploded ones.
-            fine.scatter_all(&self.ghosts, Slots::Post, &self.saved, |v| v);
+            fine.scatter_all(&self.ghosts, Slots::Post, &self.exploded_ghosts, |v| v);
         }
     }
 
@@ -651,6 +668,23 @@ impl<T: Real> TwoLevel<T> {
 mod tests {
     use super::reference::ReferenceRefinement;
     use super::*;
+
+    /// A checkpoint lays the coarse state out as the (steps, populations, imbalance) tuple it
+    /// replaced, so the fluid state blobs of earlier checkpoints still decode.
+    #[test]
+    fn coarse_state_has_the_tuple_layout() {
+        let state = CoarseState {
+            steps: 7,
+            populations: vec![0.5, -1.25],
+            imbalance: vec![3.0],
+        };
+        let config = bincode::config::standard();
+        let tuple = (7u64, vec![0.5, -1.25], vec![3.0]);
+        assert_eq!(
+            bincode::serde::encode_to_vec(&state, config).unwrap(),
+            bincode::serde::encode_to_vec(tuple, config).unwrap()
+        );
+    }
 
     /// The fast coupling gives the reference's fine level bit for bit, and its coarse level
     /// everywhere but the interior cells the interface does not read, at both precisions and

@@ -42,7 +42,12 @@ pub struct ReferenceRefinement<T: Real> {
     /// Per interface cell: Σ over populations leaving the fine box of (coarse − exploded)
     /// post-collision value, the density the coarse side gains over the fine side's loss.
     imbalance: Vec<f64>,
-    saved: Vec<[f64; Q]>,
+    /// Per ghost: its exploded post-collision populations (stage 1), written into its
+    /// post-collision slots after the first fine step of a pair (stage 3).
+    exploded_ghosts: Vec<[f64; Q]>,
+    /// Per ghost: its pre-collision populations before the second fine step, written back into
+    /// its post-collision slots after it, so it streams without colliding (stage 4).
+    held_ghosts: Vec<[f64; Q]>,
     /// Scratch for the coalesced interface cells and the restricted interior cells.
     coalesced: Vec<[f64; Q]>,
     restricted: Vec<[f64; Q]>,
@@ -135,7 +140,8 @@ impl<T: Real> ReferenceRefinement<T> {
             exploded: vec![[0.0; Q]; interface.len()],
             slopes: vec![[[0.0; Q]; 3]; interface.len()],
             imbalance: vec![0.0; interface.len()],
-            saved: vec![[0.0; Q]; ghosts.len()],
+            exploded_ghosts: vec![[0.0; Q]; ghosts.len()],
+            held_ghosts: vec![[0.0; Q]; ghosts.len()],
             coalesced: vec![[0.0; Q]; interface.len()],
             restricted: vec![[0.0; Q]; interior.len()],
             interface,
@@ -210,13 +216,16 @@ impl<T: Real> ReferenceRefinement<T> {
                 });
             let (ghosts, two_step, exploded, slopes) =
                 (&self.ghosts, &self.two_step, &self.exploded, &self.slopes);
-            self.saved.par_iter_mut().enumerate().for_each(|(n, v)| {
-                *v = ghost_value(ghosts[n], two_step[n], exploded, slopes);
-            });
+            self.exploded_ghosts
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(n, v)| {
+                    *v = ghost_value(ghosts[n], two_step[n], exploded, slopes);
+                });
             // Mass the ghosts carry in (X) and out of the fine box (Out):
             // imbalance = Σ_out f*_c + (X − Out)/8 − δρ_c (docs/method.md). Serial, in a
             // fixed order, so results do not depend on the thread count.
-            for ((_, k, _), v) in self.ghosts.iter().zip(&self.saved) {
+            for ((_, k, _), v) in self.ghosts.iter().zip(&self.exploded_ghosts) {
                 let k = *k as usize;
                 let out = self.interface[k].to_outside;
                 let x: f64 = v.iter().sum();
@@ -227,9 +236,12 @@ impl<T: Real> ReferenceRefinement<T> {
         } else {
             // 4. ghosts keep their pre-collision populations through this step.
             let ghosts = &self.ghosts;
-            self.saved.par_iter_mut().enumerate().for_each(|(n, s)| {
-                *s = fine.node_populations(ghosts[n].0);
-            });
+            self.held_ghosts
+                .par_iter_mut()
+                .enumerate()
+                .for_each(|(n, s)| {
+                    *s = fine.node_populations(ghosts[n].0);
+                });
         }
     }
 
@@ -237,7 +249,12 @@ impl<T: Real> ReferenceRefinement<T> {
     pub fn after_fine(&mut self, fine: &mut Level<T>) {
         // 3. (first half) the ghosts' post-collision populations are the exploded ones;
         // 4. (second half) they are their own pre-collision ones.
-        for ((f, _, _), v) in self.ghosts.iter().zip(&self.saved) {
+        let post = if fine.steps().is_multiple_of(2) {
+            &self.held_ghosts
+        } else {
+            &self.exploded_ghosts
+        };
+        for ((f, _, _), v) in self.ghosts.iter().zip(post) {
             for (&idx, v) in fine.post_indices(*f).iter().zip(v) {
                 fine.set_value(idx, *v);
             }

@@ -4,7 +4,7 @@
 //! Poiseuille flow between plates lying exactly on node planes (q = 0 / 1, L2 < 1 %).
 
 use fluid::real::Real;
-use fluid::solver::SurfaceSolver;
+use fluid::solver::{LevelConfig, SurfaceSolver};
 use fluid::surface::mesh;
 
 /// Lower plate height (fraction 0.3 off the lattice) and the gap below it.
@@ -52,12 +52,15 @@ fn run_channel<T: Real>(z_low: f64, h: f64, nu: f64, force: f64, wall_speed: f64
         })
         .collect();
     let n = verts.len();
-    let mut s = SurfaceSolver::<T>::new(
-        [nx, ny, nz],
-        nu,
-        [force, 0.0, 0.0],
-        [0.0; 3],
-        [0.0; 3],
+    let mut s = SurfaceSolver::<T>::with_config(
+        &LevelConfig {
+            dims: [nx, ny, nz],
+            viscosity: nu,
+            force: [force, 0.0, 0.0],
+            free_stream: [0.0; 3],
+            origin: [0.0; 3],
+            memory_limit: None,
+        },
         tris,
         n,
     )

@@ -4,7 +4,7 @@
 //! with a run where the whole box is fine.
 
 use fluid::refinement::TwoLevel;
-use fluid::solver::SurfaceSolver;
+use fluid::solver::{LevelConfig, SurfaceSolver};
 use fluid::surface::mesh;
 use std::f64::consts::PI;
 
@@ -118,12 +118,15 @@ fn sphere_drag(two_level: bool, steps: usize) -> f64 {
     let n = verts.len();
     let vel = vec![[0.0; 3]; n];
     let mut s = if two_level {
-        let mut s = SurfaceSolver::<f64>::new(
-            [32, 16, 16],
-            nu,
-            [0.0; 3],
-            [u, 0.0, 0.0],
-            [16.5, 8.5, 8.5],
+        let mut s = SurfaceSolver::<f64>::with_config(
+            &LevelConfig {
+                dims: [32, 16, 16],
+                viscosity: nu,
+                force: [0.0; 3],
+                free_stream: [u, 0.0, 0.0],
+                origin: [16.5, 8.5, 8.5],
+                memory_limit: None,
+            },
             tris,
             n,
         )
@@ -132,12 +135,15 @@ fn sphere_drag(two_level: bool, steps: usize) -> f64 {
             .unwrap();
         s
     } else {
-        SurfaceSolver::<f64>::new(
-            [64, 32, 32],
-            nu,
-            [0.0; 3],
-            [u, 0.0, 0.0],
-            [0.5, 0.5, 0.5],
+        SurfaceSolver::<f64>::with_config(
+            &LevelConfig {
+                dims: [64, 32, 32],
+                viscosity: nu,
+                force: [0.0; 3],
+                free_stream: [u, 0.0, 0.0],
+                origin: [0.5, 0.5, 0.5],
+                memory_limit: None,
+            },
             tris,
             n,
         )

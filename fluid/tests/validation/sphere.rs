@@ -16,7 +16,7 @@
 //! The D = 12 cases are `#[ignore]`d (a few minutes each on 2 cores):
 //! `cargo test -p fluid --release --test validation sphere_full -- --ignored --nocapture`.
 
-use fluid::solver::SurfaceSolver;
+use fluid::solver::{LevelConfig, SurfaceSolver};
 use fluid::surface::mesh;
 use std::f64::consts::PI;
 
@@ -65,8 +65,19 @@ fn sphere_cd(d: f64, re: f64, u: f64, coarse: [usize; 3], fine: [usize; 3], unti
     let (verts, tris) = mesh::sphere(centre, d / 2.0, 4);
     let n = verts.len();
     let origin = offset.map(|o| o as f64 + 0.5);
-    let mut s =
-        SurfaceSolver::<f64>::new(fine, nu, [0.0; 3], [u, 0.0, 0.0], origin, tris, n).unwrap();
+    let mut s = SurfaceSolver::<f64>::with_config(
+        &LevelConfig {
+            dims: fine,
+            viscosity: nu,
+            force: [0.0; 3],
+            free_stream: [u, 0.0, 0.0],
+            origin,
+            memory_limit: None,
+        },
+        tris,
+        n,
+    )
+    .unwrap();
     s.add_coarse_level(coarse, offset, [u, 0.0, 0.0], None)
         .unwrap();
     let vel = vec![[0.0; 3]; n];
