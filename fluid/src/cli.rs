@@ -1,7 +1,18 @@
-//! Command-line arguments of the `fluid` executable (parsed by clap, validated by the library).
+//! The `fluid` command line: arguments parsed by clap, then one function per subcommand
+//! ([`run()`], [`slave()`], [`bench()`]), each a thin call into the library. The `fluid`
+//! executable is [`main()`]; the system tests' fluid slave calls [`slave()`]. Exit codes
+//! ([`shared::exit::Exit`]): 0 done, 1 the run failed (unstable flow, I/O, transport), 2 bad
+//! input (arguments, spec, grid too large, existing output folder, no service names for
+//! `slave`).
 
+use crate::slave::FluidSlave;
 use clap::{Parser, Subcommand};
-use std::path::PathBuf;
+use shared::exit::{Classified, Exit};
+use shared::protocol::server::serve_from_env;
+use shared::protocol::ENV_OUTPUT_DIR;
+use shared::slave::Role;
+use shared::spec::Spec;
+use std::path::{Path, PathBuf};
 
 /// The lattice Boltzmann fluid of flexswim, runnable without the solid.
 #[derive(Debug, Parser)]
@@ -52,4 +63,139 @@ pub enum Command {
         #[arg(long)]
         only: Option<String>,
     },
+}
+
+/// Runs the command line; returns the process exit code.
+pub fn main() -> i32 {
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            // `--help` and `--version` print to stdout and succeed.
+            let exit = if e.use_stderr() {
+                Exit::BadInput
+            } else {
+                Exit::Done
+            };
+            let _ = e.print();
+            return exit.code();
+        }
+    };
+    match cli.command {
+        Command::Run {
+            spec,
+            set,
+            out,
+            quiet,
+        } => run(&spec, &set, &out, quiet),
+        Command::Slave => slave(),
+        Command::Bench {
+            json,
+            quick,
+            threads,
+            reps,
+            only,
+        } => bench(json, quick, threads, reps, only.as_deref()),
+    }
+    .code()
+}
+
+/// `fluid run`: the standalone mode of the spec at `spec` (with the `set` overrides) into the
+/// new folder `out`, with a progress line on stderr unless `quiet`.
+pub fn run(spec: &Path, set: &[String], out: &Path, quiet: bool) -> Exit {
+    let spec = match Spec::load(spec, set) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("fluid: {e}");
+            return Exit::BadInput;
+        }
+    };
+    let result = crate::run::run_standalone(&spec, out, |step, total| {
+        if !quiet {
+            eprint!("\rfluid: step {step} / {total}");
+        }
+    });
+    if !quiet {
+        eprintln!();
+    }
+    match result {
+        Ok(summary) => {
+            println!(
+                "fluid: {} steps in {:.1} s ({:.1} MLUPS); outputs in {}",
+                summary.steps,
+                summary.seconds,
+                summary.mlups,
+                out.display()
+            );
+            Exit::Done
+        }
+        Err(e) => {
+            eprintln!("fluid: {e}");
+            e.exit()
+        }
+    }
+}
+
+/// `fluid slave`: serves the fluid ([`FluidSlave`]) over iceoryx2 under the service names
+/// the coordinator passes in the environment, writing field snapshots into the folder
+/// `FLEXSWIM_OUTPUT_DIR` names, if any, until the coordinator ends it.
+pub fn slave() -> Exit {
+    let out = std::env::var_os(ENV_OUTPUT_DIR).map(PathBuf::from);
+    match serve_from_env(Role::Fluid, |spec| FluidSlave::new(spec, out)) {
+        Ok(()) => Exit::Done,
+        Err(e) => {
+            eprintln!("fluid slave: {e}");
+            e.exit()
+        }
+    }
+}
+
+/// `fluid bench`: the bandwidth probe and the solver cases ([`crate::bench::run`]) on
+/// `threads` threads, `reps` interleaved repetitions, printed as a table or as JSON.
+pub fn bench(json: bool, quick: bool, threads: usize, reps: usize, only: Option<&str>) -> Exit {
+    if threads == 0 || reps == 0 {
+        eprintln!("fluid: --threads and --reps must be >= 1");
+        return Exit::BadInput;
+    }
+    let pool = match rayon::ThreadPoolBuilder::new().num_threads(threads).build() {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("fluid: cannot start {threads} threads: {e}");
+            return Exit::Failed;
+        }
+    };
+    let report = pool.install(|| crate::bench::run(quick, reps, only));
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report).expect("report serialises")
+        );
+    } else {
+        println!(
+            "bandwidth: copy {:.1}, non-temporal copy {:.1}, in-place RMW {:.1} GB/s \
+             ({} threads; best: {})",
+            report.copy_bytes_per_s / 1e9,
+            report.nt_copy_bytes_per_s / 1e9,
+            report.rmw_bytes_per_s / 1e9,
+            report.threads,
+            report.bandwidth_probe
+        );
+        for c in &report.cases {
+            println!(
+                "{:<17} {} {:?}: {:7.1} MLUPS ({:.1}–{:.1} over {} reps), {} B/update, \
+                 roofline fraction {:.2}, ratio to periodic box {}",
+                c.case,
+                c.precision,
+                c.cells,
+                c.mlups,
+                c.mlups_min,
+                c.mlups_max,
+                report.reps,
+                c.bytes_per_cell_update,
+                c.roofline_fraction,
+                c.ratio_to_periodic_box
+                    .map_or("–".to_string(), |r| format!("{r:.2}"))
+            );
+        }
+    }
+    Exit::Done
 }

@@ -38,6 +38,7 @@ pub mod api;
 pub mod bandwidth;
 pub mod bench;
 pub mod boundary;
+pub mod cli;
 pub mod collision;
 pub mod error;
 pub mod field;

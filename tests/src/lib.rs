@@ -9,6 +9,8 @@
 //! - `coordinator-under-test`: the `coordinator` command line (the very same
 //!   `coordinator::cli::main_with_args`) built in this crate, so tests find it next to the
 //!   test-double slave whatever `cargo test` selection built them;
+//! - `flexswim-fluid` and `flexswim-solid`: the real slaves (`fluid::cli::slave`, the
+//!   `fluid slave` command, and `solid::cli::main`), which the multi-process tests launch;
 //! - `embed-spring-plate` and `rigid-plunge-solid`: the extension-point examples of
 //!   `coordinator/examples/rust/` (a program embedding the coordinator with its own structural
 //!   model, a minimal slave executable), built here so the tests run them.
