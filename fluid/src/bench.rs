@@ -22,7 +22,7 @@ use crate::api::FluidSolver;
 use crate::bandwidth::{self, Bandwidth};
 use crate::level::Level;
 use crate::real::{F16c, F16s, Stored};
-use crate::solver::SurfaceSolver;
+use crate::solver::{LevelConfig, SurfaceSolver};
 use crate::standalone::PrescribedBody;
 use serde::Serialize;
 use shared::spec::Spec;
@@ -309,12 +309,16 @@ fn plate_case<T: Stored>(quick: bool, steps: u64) -> Case {
     };
     let plunge = Plunge::new(&spec);
     let f = &spec.fluid;
-    let mut solver = SurfaceSolver::<T>::new(
-        f.fine_cells,
-        f.viscosity / f.density(),
-        [0.0; 3],
-        [0.0; 3],
-        f.fine_origin(),
+    let config = LevelConfig {
+        dims: f.fine_cells,
+        viscosity: f.viscosity / f.density(),
+        force: [0.0; 3],
+        free_stream: [0.0; 3],
+        origin: f.fine_origin(),
+        memory_limit: None,
+    };
+    let mut solver = SurfaceSolver::<T>::with_config(
+        &config,
         plunge.body.triangles.clone(),
         plunge.body.rest.len(),
     )

@@ -16,12 +16,17 @@
 //! A node is swept when its signed distance to a triangle's plane changes sign between the old
 //! and new positions while its projection lies inside the new (or old) triangle. This assumes
 //! the surface moves less than one lattice spacing per step, which the Mach limit guarantees.
+//!
+//! The vector algebra is nalgebra's. The sweep test (signed distance to a triangle's plane,
+//! barycentric weights of the projection) is written out because it must share the sign rule
+//! of [`crate::surface::link_crossing`]: a node on the plane belongs to the normal side.
 
 use crate::collision::equilibrium;
 use crate::lattice::{C, Q};
 use crate::level::Level;
 use crate::real::Stored;
 use crate::surface::{clamp_bary, gather_by_triangle, is_crossing, linear, wrap, Crossing};
+use nalgebra::Vector3;
 use shared::spec::{MomentumExchange, Refill};
 use std::cell::RefCell;
 
@@ -46,64 +51,78 @@ thread_local! {
     static SWEPT_PARTS: RefCell<Vec<Vec<Swept>>> = const { RefCell::new(Vec::new()) };
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt().max(1e-300)
+/// Length of a triangle's normal `n`, kept off zero so a degenerate triangle gives no NaN.
+fn normal_length(n: &Vector3<f64>) -> f64 {
+    n.norm().max(1e-300)
 }
 
 /// Signed distance of `p` to the plane of (a, b, c) and the barycentric (u, v) of its projection.
-fn plane_and_bary(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> (f64, f64, f64) {
-    let e1 = sub(b, a);
-    let e2 = sub(c, a);
-    let n = cross(e1, e2);
-    let nn = norm(n);
-    let s = sub(p, a);
-    let dist = dot(s, n) / nn;
+fn plane_and_bary(
+    p: Vector3<f64>,
+    a: Vector3<f64>,
+    b: Vector3<f64>,
+    c: Vector3<f64>,
+) -> (f64, f64, f64) {
+    let e1 = b - a;
+    let e2 = c - a;
+    let n = e1.cross(&e2);
+    let s = p - a;
+    let dist = s.dot(&n) / normal_length(&n);
     // Barycentric of the projection by the standard Gram solve.
-    let (d11, d12, d22) = (dot(e1, e1), dot(e1, e2), dot(e2, e2));
-    let (s1, s2) = (dot(s, e1), dot(s, e2));
+    let (d11, d12, d22) = (e1.dot(&e1), e1.dot(&e2), e2.dot(&e2));
+    let (s1, s2) = (s.dot(&e1), s.dot(&e2));
     let det = d11 * d22 - d12 * d12;
     let u = (d22 * s1 - d12 * s2) / det;
     let v = (d11 * s2 - d12 * s1) / det;
     (dist, u, v)
 }
 
-/// Finds nodes swept between `old` and `new` positions, refills them by `scheme`, adds the
-/// momentum change (booked as `exchange` says) to `forces`, and returns how many nodes were
-/// refilled. `crossings` must already be those of
-/// the new positions. The sweep test runs over the triangles in parallel; the refill itself
-/// (a few hundred nodes a step, each adding to the surface forces) stays in node order on one
-/// thread, so the result does not depend on the thread count.
-#[allow(clippy::too_many_arguments)]
+/// What the refill of one step reads: the surface's move and the schemes.
+#[derive(Debug, Clone, Copy)]
+pub struct RefillInputs<'a> {
+    /// The surface triangles (node indices).
+    pub triangles: &'a [[u32; 3]],
+    /// Node positions at the step before, in the level's lattice coordinates.
+    pub old: &'a [[f64; 3]],
+    /// Node positions now.
+    pub new: &'a [[f64; 3]],
+    /// Node velocities now (the wall velocity of the refilled fluid).
+    pub velocities: &'a [[f64; 3]],
+    /// The links the surface cuts at `new`, sorted as [`crate::surface::find_crossings`]
+    /// leaves them.
+    pub crossings: &'a [Crossing],
+    /// How a swept node is refilled.
+    pub scheme: Refill,
+    /// How its momentum change is booked.
+    pub exchange: MomentumExchange,
+}
+
+/// Finds the nodes swept between `inputs.old` and `inputs.new`, refills them by
+/// `inputs.scheme`, adds the momentum change (booked as `inputs.exchange` says) to `forces`,
+/// lists them in `swept` (sorted by node), and returns how many nodes were refilled. The sweep
+/// test runs over the triangles in parallel; the refill itself (a few hundred nodes a step,
+/// each adding to the surface forces) stays in node order on one thread, so the result does
+/// not depend on the thread count.
 pub fn refill_swept_nodes<T: Stored>(
     level: &mut Level<T>,
-    triangles: &[[u32; 3]],
-    old: &[[f64; 3]],
-    new: &[[f64; 3]],
-    velocities: &[[f64; 3]],
-    crossings: &[Crossing],
+    inputs: &RefillInputs,
     forces: &mut [[f64; 3]],
     swept: &mut Vec<Swept>,
-    scheme: Refill,
-    exchange: MomentumExchange,
 ) -> usize {
+    let RefillInputs {
+        triangles,
+        old,
+        new,
+        velocities,
+        crossings,
+        scheme,
+        exchange,
+    } = *inputs;
     let dims = level.dims();
     gather_by_triangle(triangles.len(), &SWEPT_PARTS, swept, |t, part| {
         let tri = triangles[t];
-        let [a0, b0, c0] = tri.map(|k| old[k as usize]);
-        let [a1, b1, c1] = tri.map(|k| new[k as usize]);
+        let [a0, b0, c0] = tri.map(|k| Vector3::from(old[k as usize]));
+        let [a1, b1, c1] = tri.map(|k| Vector3::from(new[k as usize]));
         if a0 == a1 && b0 == b1 && c0 == c1 {
             return;
         }
@@ -117,7 +136,7 @@ pub fn refill_swept_nodes<T: Stored>(
         for z in lo[2]..=hi[2] {
             for y in lo[1]..=hi[1] {
                 for x in lo[0]..=hi[0] {
-                    let p = [x as f64, y as f64, z as f64];
+                    let p = Vector3::new(x as f64, y as f64, z as f64);
                     let (d0, u0, v0) = plane_and_bary(p, a0, b0, c0);
                     let (d1, u1, v1) = plane_and_bary(p, a1, b1, c1);
                     if (d0 >= 0.0) == (d1 >= 0.0) {
@@ -128,14 +147,14 @@ pub fn refill_swept_nodes<T: Stored>(
                         continue;
                     }
                     let node = wrap(dims, [x, y, z]);
-                    let n = cross(sub(b1, a1), sub(c1, a1));
-                    let side = d1.signum() / norm(n);
+                    let n = (b1 - a1).cross(&(c1 - a1));
+                    let side = d1.signum() / normal_length(&n);
                     part.push(Swept {
                         key: linear(dims, node),
                         node,
                         triangle: t as u32,
                         bary: clamp_bary(u1, v1),
-                        normal: n.map(|v| v * side),
+                        normal: (n * side).into(),
                         distance: d1.abs(),
                     });
                 }
@@ -237,12 +256,12 @@ fn extrapolated<T: Stored>(
     let dims = level.dims();
     let mut best: Option<(f64, usize, [i64; 3], f64)> = None;
     for (i, c) in C.iter().enumerate().skip(1) {
-        let cf = c.map(f64::from);
-        let along = dot(cf, s.normal);
+        let cf = Vector3::from(c.map(f64::from));
+        let along = cf.dot(&Vector3::from(s.normal));
         if along <= 1e-12 || is_crossing(crossings, s.key, i as u8) {
             continue;
         }
-        let cosine = along / norm(cf);
+        let cosine = along / cf.norm();
         if best.is_some_and(|b| b.0 >= cosine) {
             continue;
         }
