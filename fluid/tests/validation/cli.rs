@@ -197,13 +197,15 @@ fn bench_quick_json_has_the_issue_keys() {
     assert!(v["nt_copy_bytes_per_s"].as_f64().unwrap() > 0.0);
     assert!(["copy", "nt_copy", "rmw"].contains(&v["bandwidth_probe"].as_str().unwrap()));
     let cases = v["cases"].as_array().unwrap();
-    assert_eq!(cases.len(), 6);
+    // Three cases in four precisions (f32, f64, f16s, f16c).
+    assert_eq!(cases.len(), 12);
     for c in cases {
         for k in [
             "mlups",
             "bytes_per_cell_update",
             "roofline_fraction",
             "ratio_to_periodic_box",
+            "speedup_over_f32",
             "updates_per_step",
         ] {
             assert!(c[k].as_f64().unwrap() > 0.0, "{k} in {c}");
@@ -219,6 +221,11 @@ fn bench_quick_json_has_the_issue_keys() {
         .find(|c| c["case"] == "periodic_box" && c["precision"] == "f32")
         .unwrap();
     assert_eq!(f32_box["bytes_per_cell_update"].as_u64(), Some(152));
+    let f16_box = cases
+        .iter()
+        .find(|c| c["case"] == "periodic_box" && c["precision"] == "f16s")
+        .unwrap();
+    assert_eq!(f16_box["bytes_per_cell_update"].as_u64(), Some(76));
 }
 
 #[test]
