@@ -104,12 +104,8 @@ pub trait Stored: Copy + Send + Sync + Default + PartialEq + std::fmt::Debug + '
     /// `p .. p + N` must be readable; `HW` only where the CPU has F16C.
     #[inline(always)]
     unsafe fn load<const N: usize, const HW: bool>(p: *const Self) -> [Self::Compute; N] {
-        let mut out = [Self::Compute::default(); N];
-        for (k, o) in out.iter_mut().enumerate() {
-            // SAFETY: by the contract.
-            *o = unsafe { p.add(k).read_unaligned() }.widen();
-        }
-        out
+        // SAFETY: by the contract.
+        unsafe { load_each(p) }
     }
 
     /// Rounds `v` to the format and writes it to `p .. p + N`.
@@ -118,10 +114,35 @@ pub trait Stored: Copy + Send + Sync + Default + PartialEq + std::fmt::Debug + '
     /// `p .. p + N` must be writable and unaliased; `HW` as for [`Stored::load`].
     #[inline(always)]
     unsafe fn store<const N: usize, const HW: bool>(v: [Self::Compute; N], p: *mut Self) {
-        for (k, &x) in v.iter().enumerate() {
-            // SAFETY: by the contract.
-            unsafe { p.add(k).write_unaligned(Self::narrow(x)) };
-        }
+        // SAFETY: by the contract.
+        unsafe { store_each(v, p) }
+    }
+}
+
+/// [`Stored::load`] value by value through [`Stored::widen`]: the portable path, which the
+/// formats with a hardware path fall back to.
+///
+/// # Safety
+/// `p .. p + N` must be readable.
+#[inline(always)]
+pub(crate) unsafe fn load_each<S: Stored, const N: usize>(p: *const S) -> [S::Compute; N] {
+    let mut out = [S::Compute::default(); N];
+    for (k, o) in out.iter_mut().enumerate() {
+        // SAFETY: by the contract.
+        *o = unsafe { p.add(k).read_unaligned() }.widen();
+    }
+    out
+}
+
+/// [`Stored::store`] value by value through [`Stored::narrow`].
+///
+/// # Safety
+/// `p .. p + N` must be writable and unaliased.
+#[inline(always)]
+pub(crate) unsafe fn store_each<S: Stored, const N: usize>(v: [S::Compute; N], p: *mut S) {
+    for (k, &x) in v.iter().enumerate() {
+        // SAFETY: by the contract.
+        unsafe { p.add(k).write_unaligned(S::narrow(x)) };
     }
 }
 

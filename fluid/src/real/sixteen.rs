@@ -18,7 +18,7 @@
 //! tests check them bit for bit against `half` (binary16) and against exact rational
 //! rounding (1-4-11), and the x86 F16C path against the portable one.
 
-use super::Stored;
+use super::{load_each, store_each, Stored};
 
 /// 2¹⁵, the scale of [`F16s`] (eq. H1).
 const SCALE: f32 = 32768.0;
@@ -33,18 +33,51 @@ pub struct F16s(pub u16);
 #[repr(transparent)]
 pub struct F16c(pub u16);
 
+/// Both formats have exponent bias 15 and keep `23 − DROP` of f32's 23 mantissa bits
+/// (DROP = 13 for binary16, 12 for 1-4-11). The helpers below hold what they share.
+///
+/// Widening: the sign moved to f32's place, the magnitude bits moved into f32's fields, and
+/// the finite value's f32 bits. As f32 bits the moved magnitude is the value times 2⁻¹¹², for
+/// normal and subnormal inputs alike, so one exact multiplication rebiases it.
+#[inline(always)]
+fn widen_parts<const DROP: u32>(h: u16) -> (u32, u32, u32) {
+    let h = u32::from(h);
+    let sign = (h & 0x8000) << 16;
+    let shifted = (h & 0x7FFF) << DROP;
+    let finite = (f32::from_bits(shifted) * f32::from_bits((112 + 127) << 23)).to_bits();
+    (sign, shifted, finite)
+}
+
+/// Narrowing: the sign in the format's place, |x| as f32 bits, and |x| rounded to nearest even
+/// as a normal code and as a subnormal code (each right only in its own range).
+#[inline(always)]
+fn narrow_parts<const DROP: u32>(x: f32) -> (u32, u32, u32, u32) {
+    let b = x.to_bits();
+    let sign = (b >> 16) & 0x8000;
+    let a = b & 0x7FFF_FFFF;
+    // Rebias the exponent (127 → 15) and round away the low DROP bits, ties to the even
+    // neighbour. A carry out of the mantissa correctly bumps the exponent.
+    let half_ulp = (1 << (DROP - 1)) - 1;
+    let normal = a
+        .wrapping_sub(112 << 23)
+        .wrapping_add(half_ulp + ((a >> DROP) & 1))
+        >> DROP;
+    // Below 2⁻¹⁴ the result is subnormal: adding 2^(DROP − 14), whose ulp is the format's
+    // subnormal spacing (2⁻²⁴, 2⁻²⁵), lets the FPU round; the low bits of the sum are then the
+    // result's mantissa.
+    let magic = (113 + DROP) << 23;
+    let subnormal = (f32::from_bits(a) + f32::from_bits(magic))
+        .to_bits()
+        .wrapping_sub(magic);
+    (sign, a, normal, subnormal)
+}
+
 /// IEEE binary16 bits → f32, exact. Overflowed values and NaN come back as ±inf and NaN.
 #[inline(always)]
 pub fn ieee16_to_f32(h: u16) -> f32 {
-    let h = u32::from(h);
-    let sign = (h & 0x8000) << 16;
-    // Exponent and mantissa moved into f32's fields: as f32 bits this is the value times
-    // 2⁻¹¹², for normal and subnormal inputs alike, so one exact multiplication rebiases it.
-    let shifted = (h & 0x7FFF) << 13;
-    let finite = (f32::from_bits(shifted) * f32::from_bits((112 + 127) << 23)).to_bits();
-    let special = shifted | 0x7F80_0000;
+    let (sign, shifted, finite) = widen_parts::<13>(h);
     let mag = if h & 0x7C00 == 0x7C00 {
-        special
+        shifted | 0x7F80_0000
     } else {
         finite
     };
@@ -54,18 +87,7 @@ pub fn ieee16_to_f32(h: u16) -> f32 {
 /// f32 → IEEE binary16 bits, round to nearest even; beyond the range ±inf, NaN a quiet NaN.
 #[inline(always)]
 pub fn f32_to_ieee16(x: f32) -> u16 {
-    let b = x.to_bits();
-    let sign = (b >> 16) & 0x8000;
-    let a = b & 0x7FFF_FFFF;
-    // Normal results: rebias the exponent (127 → 15) and round away the low 13 bits, ties to
-    // the even neighbour. A carry out of the mantissa correctly bumps the exponent.
-    let normal = a
-        .wrapping_sub(112 << 23)
-        .wrapping_add(0xFFF + ((a >> 13) & 1))
-        >> 13;
-    // Subnormal results (|x| < 2⁻¹⁴): adding 0.5, whose ulp is the binary16 subnormal spacing
-    // 2⁻²⁴, lets the FPU round; the low bits of the sum are then the result's mantissa.
-    let subnormal = (f32::from_bits(a) + 0.5).to_bits().wrapping_sub(126 << 23);
+    let (sign, a, normal, subnormal) = narrow_parts::<13>(x);
     let beyond = if a > 0x7F80_0000 { 0x7E00 } else { 0x7C00 };
     let mag = if a >= (143 << 23) {
         beyond
@@ -80,26 +102,14 @@ pub fn f32_to_ieee16(x: f32) -> u16 {
 /// 1-4-11 bits → f32, exact.
 #[inline(always)]
 pub fn fp16c_to_f32(h: u16) -> f32 {
-    let h = u32::from(h);
-    let sign = (h & 0x8000) << 16;
-    // As in [`ieee16_to_f32`], with the mantissa one bit wider.
-    let shifted = (h & 0x7FFF) << 12;
-    let mag = (f32::from_bits(shifted) * f32::from_bits((112 + 127) << 23)).to_bits();
-    f32::from_bits(mag | sign)
+    let (sign, _, finite) = widen_parts::<12>(h);
+    f32::from_bits(finite | sign)
 }
 
 /// f32 → 1-4-11 bits, round to nearest even; beyond ±1.9995 and NaN saturate to ±1.9995.
 #[inline(always)]
 pub fn f32_to_fp16c(x: f32) -> u16 {
-    let b = x.to_bits();
-    let sign = (b >> 16) & 0x8000;
-    let a = b & 0x7FFF_FFFF;
-    let normal = a
-        .wrapping_sub(112 << 23)
-        .wrapping_add(0x7FF + ((a >> 12) & 1))
-        >> 12;
-    // Subnormal spacing 2⁻²⁵, the ulp of 0.25.
-    let subnormal = (f32::from_bits(a) + 0.25).to_bits().wrapping_sub(125 << 23);
+    let (sign, a, normal, subnormal) = narrow_parts::<12>(x);
     let mag = if a >= (128 << 23) {
         0x7FFF
     } else if a < (113 << 23) {
@@ -140,12 +150,8 @@ impl Stored for F16s {
             }
             return out;
         }
-        let mut out = [0.0f32; N];
-        for (k, o) in out.iter_mut().enumerate() {
-            // SAFETY: by the contract.
-            *o = unsafe { p.add(k).read_unaligned() }.widen();
-        }
-        out
+        // SAFETY: by the contract.
+        unsafe { load_each(p) }
     }
 
     #[inline(always)]
@@ -164,10 +170,8 @@ impl Stored for F16s {
             }
             return;
         }
-        for (k, &x) in v.iter().enumerate() {
-            // SAFETY: by the contract.
-            unsafe { p.add(k).write_unaligned(Self::narrow(x)) };
-        }
+        // SAFETY: by the contract.
+        unsafe { store_each(v, p) }
     }
 }
 
@@ -186,9 +190,9 @@ impl Stored for F16c {
 
     #[inline(always)]
     unsafe fn load<const N: usize, const HW: bool>(p: *const Self) -> [f32; N] {
-        let mut out = [0.0f32; N];
         #[cfg(target_arch = "x86_64")]
         if HW && N.is_multiple_of(8) {
+            let mut out = [0.0f32; N];
             for k in (0..N).step_by(8) {
                 // SAFETY: p + k .. p + k + 8 is readable by the contract; AVX2 is enabled in
                 // the caller when HW.
@@ -196,11 +200,8 @@ impl Stored for F16c {
             }
             return out;
         }
-        for (k, o) in out.iter_mut().enumerate() {
-            // SAFETY: by the contract.
-            *o = unsafe { p.add(k).read_unaligned() }.widen();
-        }
-        out
+        // SAFETY: by the contract.
+        unsafe { load_each(p) }
     }
 
     #[inline(always)]
@@ -213,10 +214,8 @@ impl Stored for F16c {
             }
             return;
         }
-        for (k, &x) in v.iter().enumerate() {
-            // SAFETY: by the contract.
-            unsafe { p.add(k).write_unaligned(Self::narrow(x)) };
-        }
+        // SAFETY: by the contract.
+        unsafe { store_each(v, p) }
     }
 }
 
