@@ -285,18 +285,9 @@ where
 {
     // iceoryx2 warns that it runs without a config file; only its errors matter here.
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
-    let cli = match Cli::try_parse_from(args) {
+    let cli: Cli = match shared::exit::parse_args(args) {
         Ok(c) => c,
-        Err(e) => {
-            let _ = e.print();
-            // `--help` and `--version` print to stdout and succeed.
-            return if e.use_stderr() {
-                Exit::BadInput
-            } else {
-                Exit::Done
-            }
-            .code();
-        }
+        Err(exit) => return exit.code(),
     };
     let request = match cli.command {
         Command::Run(a) => plan_run(a),

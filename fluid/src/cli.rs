@@ -67,18 +67,9 @@ pub enum Command {
 
 /// Runs the command line; returns the process exit code.
 pub fn main() -> i32 {
-    let cli = match Cli::try_parse() {
+    let cli: Cli = match shared::exit::parse_args(std::env::args_os()) {
         Ok(c) => c,
-        Err(e) => {
-            // `--help` and `--version` print to stdout and succeed.
-            let exit = if e.use_stderr() {
-                Exit::BadInput
-            } else {
-                Exit::Done
-            };
-            let _ = e.print();
-            return exit.code();
-        }
+        Err(exit) => return exit.code(),
     };
     match cli.command {
         Command::Run {

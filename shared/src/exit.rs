@@ -46,6 +46,25 @@ impl From<Exit> for std::process::ExitCode {
     }
 }
 
+/// Parses the command line `args` into `C`. On failure clap's message is printed (help and
+/// version to stdout, errors to stderr) and the exit returned: [`Exit::Done`] after `--help`
+/// or `--version`, [`Exit::BadInput`] for bad arguments.
+pub fn parse_args<C, I, T>(args: I) -> Result<C, Exit>
+where
+    C: clap::Parser,
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    C::try_parse_from(args).map_err(|e| {
+        let _ = e.print();
+        if e.use_stderr() {
+            Exit::BadInput
+        } else {
+            Exit::Done
+        }
+    })
+}
+
 /// An error that knows whether the user's input is at fault (exit code 2) or the run failed
 /// (exit code 1).
 pub trait Classified {
