@@ -174,7 +174,8 @@ impl Slave for FluidSlave {
                 step: input.step,
                 message: format!(
                     "surface node {k} moves at {v:?} (> {MAX_SURFACE_SPEED} per step, Mach \
-                     {:.2}): the plate is unstable",
+                     {:.2}): the plate is unstable (a light plate, T π min(L, w)/(4L) ≳ 1, \
+                     needs swimmer.bending_damping, e.g. 0.5: docs/SPEC.md)",
                     MAX_SURFACE_SPEED * 3f64.sqrt()
                 ),
             });

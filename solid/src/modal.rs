@@ -94,10 +94,11 @@ pub fn bending_modes(lattice: &Lattice, count: usize) -> Modes {
     }
 }
 
-/// Lowest `count` eigenpairs of the symmetric positive definite `a` (n × n, row-major),
-/// eigenvalues ascending, eigenvectors of unit length with their largest-magnitude component
+/// Lowest `count` eigenpairs (all n when `count` > n) of the symmetric positive definite `a`
+/// (n × n, row-major), eigenvalues ascending, eigenvectors of unit length with their largest-magnitude component
 /// positive.
 pub fn lowest_eigenpairs(a: &[f64], n: usize, count: usize) -> (Vec<f64>, Vec<Vec<f64>>) {
+    let count = count.min(n);
     let a = DMatrix::from_row_slice(n, n, a);
     // A plate clamped somewhere has a positive definite stiffness; a pivot that round-off takes
     // to zero or below is replaced by a tiny positive one so the iteration stays finite.

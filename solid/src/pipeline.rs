@@ -6,7 +6,8 @@
 //! 3. prescribe: the leading-edge nodes' prescribed components take R_LE(t+Δt) and the
 //!    half-step velocity Ṙ_LE(t+Δt/2);
 //! 4. internal forces F_s at r(t+Δt): springs (13), bending (14–17), dashpots (18) with the
-//!    half-step velocity, optional global damping (statics only); the internal moment F_M (32–34);
+//!    half-step velocity, bending dashpots (60), optional global damping (statics only); the
+//!    internal moment F_M (32–34);
 //! 5. leading-edge force F_e = m R̈_LE − F_s − F_b − F_M on the prescribed components (27); zero in
 //!    x when the leading edge is free;
 //! 6. a(t+Δt) = (F_s + F_b + F_M + F_e)/m, second half kick; prescribed components get Ṙ_LE(t+Δt).
@@ -63,6 +64,8 @@ pub struct PlateConfig {
     pub moment: MomentLaw,
     /// Active section 0 ≤ x0 < d of the internal moment.
     pub active_length: f64,
+    /// β of the bending dashpots, eq. (60), in fluid steps; 0 for none.
+    pub bending_damping: f64,
 }
 
 /// The state that evolves: enough to resume a run bit for bit.
@@ -91,12 +94,14 @@ pub struct Plate {
     state: PlateState,
     inv_mass: Vec<f64>,
     dashpot: Vec<f64>,
+    bend_dashpot: Vec<f64>,
     prescribed: Vec<u32>,
     moment_units: Vec<[u32; 3]>,
     moment_weight: Vec<f64>,
     // Scratch, overwritten every substep.
     internal: Vec<[f64; 3]>,
     moment_force: Vec<[f64; 3]>,
+    normal: Vec<[f64; 3]>,
     le_force: Vec<[f64; 3]>,
     total: Vec<[f64; 3]>,
 }
@@ -134,6 +139,7 @@ impl Plate {
             constrained: true,
             moment: MomentLaw::from_spec(spec, derived.areal_density, derived.mean_width),
             active_length: spec.actuation.active_fraction * spec.swimmer.length,
+            bending_damping: derived.bend_dashpot,
         };
         Ok(Plate::new(lattice, constants, config))
     }
@@ -160,9 +166,16 @@ impl Plate {
             .iter()
             .map(|k| config.dashpot * k / constants.stretch_stiffness)
             .collect();
+        let ds2 = lattice.spacing * lattice.spacing;
+        let bend_dashpot = lattice
+            .bend_k
+            .iter()
+            .map(|k| config.bending_damping * k / ds2)
+            .collect();
         let prescribed = (0..n as u32)
             .filter(|&v| lattice.prescribed[v as usize])
             .collect();
+
         let mut plate = Plate {
             constants,
             state: PlateState {
@@ -175,11 +188,13 @@ impl Plate {
             },
             inv_mass,
             dashpot,
+            bend_dashpot,
             prescribed,
             moment_units: Vec::new(),
             moment_weight: Vec::new(),
             internal: vec![[0.0; 3]; n],
             moment_force: vec![[0.0; 3]; n],
+            normal: vec![[0.0; 3]; n],
             le_force: vec![[0.0; 3]; n],
             total: vec![[0.0; 3]; n],
             lattice,
@@ -256,6 +271,9 @@ impl Plate {
         l.bend_k.retain(|_| *k.next().expect("one flag per unit"));
         let mut k = keep.iter();
         l.bend_along_x
+            .retain(|_| *k.next().expect("one flag per unit"));
+        let mut k = keep.iter();
+        self.bend_dashpot
             .retain(|_| *k.next().expect("one flag per unit"));
         self.set_active_length(self.config.active_length);
         self.refresh_acceleration();
@@ -376,6 +394,16 @@ impl Plate {
                 &l.links,
                 &self.dashpot,
                 pos,
+                &self.state.vel,
+                &mut self.internal,
+            );
+        }
+        if self.config.bending_damping != 0.0 {
+            forces::node_normals(&l.triangles, pos, &mut self.normal);
+            forces::add_bend_dashpot_forces(
+                &l.bends,
+                &self.bend_dashpot,
+                &self.normal,
                 &self.state.vel,
                 &mut self.internal,
             );

@@ -171,7 +171,10 @@ impl Slave for PlateSlave {
         {
             return Err(SlaveError::Numerical {
                 step: input.step,
-                message: format!("node {v} left the finite numbers (the plate is unstable)"),
+                message: format!(
+                    "node {v} left the finite numbers (the plate is unstable; a light plate \
+                     needs swimmer.bending_damping, e.g. 0.5: docs/SPEC.md)"
+                ),
             });
         }
         self.surface(&mut output.data);

@@ -323,7 +323,13 @@ fn state_on_disk(pc: &PlannedCase) -> Result<CaseState, StudyError> {
     if summary.exists() {
         let text = std::fs::read_to_string(&summary).map_err(|e| io(&summary, e))?;
         let s: Value = serde_json::from_str(&text).map_err(|e| io(&summary, e))?;
-        if let Some(key) = first_difference(&s["spec"], &pc.spec, "") {
+        // Through the spec type, so a key added since (absent there, at its default here)
+        // does not count as a difference; a summary whose spec no longer parses does.
+        let ran = serde_json::from_value::<shared::Spec>(s["spec"].clone())
+            .ok()
+            .and_then(|spec| serde_json::to_value(spec).ok())
+            .unwrap_or(Value::Null);
+        if let Some(key) = first_difference(&ran, &pc.spec, "") {
             return Err(bad(format!(
                 "case {}: {} was run with another spec (it differs at {key}): remove {} to run it again",
                 pc.case.id,

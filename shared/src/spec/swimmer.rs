@@ -50,6 +50,10 @@ pub struct SwimmerSpec {
     pub stretch_stiffness: Option<f64>,
     /// Dashpot coefficient α of eq. (18), in units of the critical value (see docs/SPEC.md).
     pub dashpot: f64,
+    /// Bending dashpots (docs/method.md eq. 60): the damping ratio ζ_max of the lattice's
+    /// fastest bending mode ω_max; stiffness-proportional, so a mode of frequency ω gets
+    /// ζ_max ω / ω_max. 0 (default) leaves bending undamped, as the seed's plate is.
+    pub bending_damping: f64,
     /// Bending-stiffness factor of the units on the sloped edges of a trapezoid (§2.2.2);
     /// 1 leaves them as the cell-area rule gives.
     pub sloped_edge_factor: f64,
@@ -70,6 +74,7 @@ impl Default for SwimmerSpec {
             bending_rigidity: None,
             stretch_stiffness: None,
             dashpot: 0.01,
+            bending_damping: 0.0,
             sloped_edge_factor: 1.0,
         }
     }
@@ -126,6 +131,7 @@ impl SwimmerSpec {
             check::positive("swimmer.stretch_stiffness", ks)?;
         }
         check::non_negative("swimmer.dashpot", self.dashpot)?;
+        check::non_negative("swimmer.bending_damping", self.bending_damping)?;
         check::positive("swimmer.sloped_edge_factor", self.sloped_edge_factor)?;
         Ok(())
     }
@@ -233,6 +239,20 @@ impl SwimmerSpec {
                 ),
             ));
         }
+        // Leapfrog with the damping at the half-step velocity is stable for
+        // (ω Δt)² + 4 ζ ω Δt < 4 (Jury's conditions); 10 % margin, as above.
+        let wdt = omega_bend * dt;
+        if wdt * wdt + 4.0 * self.bending_damping * wdt >= 0.9 * 4.0 {
+            return Err(SpecError::invalid(
+                "swimmer.bending_damping",
+                format!(
+                    "unstable solid time step: bending waves of ω = {omega_bend} at Δt_s = {dt} \
+                     allow a damping ratio below {}, got {}; lower it or raise run.substeps",
+                    (0.9 * 4.0 - wdt * wdt) / (4.0 * wdt),
+                    self.bending_damping
+                ),
+            ));
+        }
         let m_mean = sigma * cell;
         let dashpot = self.dashpot * (2.0 * stretch_stiffness * m_mean).sqrt();
         Ok(SwimmerDerived {
@@ -243,6 +263,7 @@ impl SwimmerSpec {
             bend_stiffness,
             stretch_stiffness,
             dashpot,
+            bend_dashpot: 2.0 * self.bending_damping / omega_bend,
             p_wave_speed: vp,
         })
     }
@@ -284,6 +305,8 @@ pub struct SwimmerDerived {
     pub stretch_stiffness: f64,
     /// Dashpot coefficient α of eq. (18) in force per velocity.
     pub dashpot: f64,
+    /// β = 2 ζ_max / ω_max of the bending dashpots (eq. 60), in fluid steps.
+    pub bend_dashpot: f64,
     /// P-wave speed of the lightest material, √(3√3 k_s / (4 σ_min)).
     pub p_wave_speed: f64,
 }
@@ -327,6 +350,28 @@ mod tests {
             / n as f64;
         assert!((mean - 1.0).abs() < 1e-9);
         assert!((s.thickness_factor(0.0) / s.thickness_factor(s.length) - 5.0).abs() < 1e-12);
+    }
+
+    /// Bending dashpots: β = 2 ζ_max / ω_max, and ζ_max beyond the damped leapfrog's bound
+    /// (ω Δt)² + 4 ζ ω Δt < 0.9 · 4 or below 0 is refused naming the key.
+    #[test]
+    fn bending_damping_is_checked_against_the_leapfrog_bound() {
+        let s = spec(&["swimmer.bending_damping=0.5"]).unwrap();
+        let d = s.swimmer.derived(&s).unwrap();
+        let cell = 0.5 * 3f64.sqrt() * s.swimmer.node_spacing.powi(2);
+        let w =
+            (32.0 * d.bend_stiffness / (d.areal_density * cell)).sqrt() / s.swimmer.node_spacing;
+        assert!((d.bend_dashpot - 1.0 / w).abs() < 1e-12 / w);
+        let wdt = w * s.run.solid_time_step();
+        let limit = (3.6 - wdt * wdt) / (4.0 * wdt);
+        let ok = format!("swimmer.bending_damping={}", 0.99 * limit);
+        assert!(spec(&[&ok]).is_ok());
+        for bad in [1.01 * limit, -0.1] {
+            let err = spec(&[&format!("swimmer.bending_damping={bad}")])
+                .unwrap_err()
+                .to_string();
+            assert!(err.starts_with("swimmer.bending_damping:"), "{err}");
+        }
     }
 
     /// An unstable time step is refused with the key and the bound.

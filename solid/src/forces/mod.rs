@@ -8,7 +8,7 @@ mod moment;
 mod stretch;
 
 pub use bend::{add_bend_forces, bend_energy};
-pub use dashpot::add_dashpot_forces;
+pub use dashpot::{add_bend_dashpot_forces, add_dashpot_forces, node_normals};
 pub use moment::add_moment_forces;
 pub use stretch::{add_stretch_forces, stretch_energy};
 

@@ -50,6 +50,7 @@ fn substeps_do_not_allocate() {
         let mut p = plate(&[
             &format!("actuation.kind={kind}"),
             "actuation.rotation_amplitude=0.3",
+            "swimmer.bending_damping=0.5",
         ]);
         let forces = vec![[1e-3, 0.0, 2e-3]; p.lattice().len()];
         p.set_external_nodal_forces(&forces).unwrap();

@@ -6,6 +6,7 @@
 
 mod actuation;
 mod alloc;
+mod bending_damping;
 mod cli;
 mod common;
 mod dynamics;
