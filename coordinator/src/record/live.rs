@@ -55,58 +55,9 @@ pub struct LiveFiles {
     text_flushed: std::time::Instant,
 }
 
-/// Columns of `periods.csv`: `period`, then each measure, vectors as `_x`, `_y`, `_z`.
-pub const PERIOD_COLUMNS: [&str; 22] = [
-    "period",
-    "U_over_U0",
-    "P_over_P0",
-    "economy",
-    "te_amplitude_over_A0",
-    "cm_amplitude_over_A0",
-    "mean_force_over_F0_x",
-    "mean_force_over_F0_y",
-    "mean_force_over_F0_z",
-    "phase_lag_over_pi",
-    "st_leading",
-    "st_trailing",
-    "drive_force_amplitude_over_F0",
-    "te_angle",
-    "relative_angle",
-    "mean_moment_x",
-    "mean_moment_y",
-    "mean_moment_z",
-    "mean_moment_over_F0L_x",
-    "mean_moment_over_F0L_y",
-    "mean_moment_over_F0L_z",
-    "frame_velocity_over_U0",
-];
-
 fn write_period<W: std::io::Write>(w: &mut csv::Writer<W>, m: &PeriodMeasures) -> csv::Result<()> {
-    let v = [
-        m.u_over_u0,
-        m.p_over_p0,
-        m.economy,
-        m.te_amplitude_over_a0,
-        m.cm_amplitude_over_a0,
-        m.mean_force_over_f0[0],
-        m.mean_force_over_f0[1],
-        m.mean_force_over_f0[2],
-        m.phase_lag_over_pi,
-        m.st_leading,
-        m.st_trailing,
-        m.drive_force_amplitude_over_f0,
-        m.te_angle,
-        m.relative_angle,
-        m.mean_moment[0],
-        m.mean_moment[1],
-        m.mean_moment[2],
-        m.mean_moment_over_f0l[0],
-        m.mean_moment_over_f0l[1],
-        m.mean_moment_over_f0l[2],
-        m.frame_velocity_over_u0,
-    ];
     w.write_field(m.period.to_string())?;
-    for x in v {
+    for x in m.values() {
         w.write_field(format!("{x:?}"))?;
     }
     w.write_record(None::<&[u8]>)
@@ -132,7 +83,7 @@ impl LiveFiles {
         super::timeseries::write_header(&mut timeseries).map_err(|e| err(TIMESERIES)(&e))?;
         let mut periods = open(PERIODS)?;
         periods
-            .write_record(PERIOD_COLUMNS)
+            .write_record(std::iter::once("period").chain(PeriodMeasures::NAMES))
             .map_err(|e| err(PERIODS)(&e))?;
         let mcap = McapStream::create(&dir.join(RECORDING)).map_err(|e| err(RECORDING)(&e))?;
         let mut files = LiveFiles {

@@ -63,6 +63,86 @@ pub struct PeriodMeasures {
     pub frame_velocity_over_u0: f64,
 }
 
+impl PeriodMeasures {
+    /// The scalar measures in one fixed order, vectors split into `_x`, `_y`, `_z`: the
+    /// columns of `periods.csv` after `period` and the quantities of a study's `results.csv`.
+    pub const NAMES: [&'static str; 21] = [
+        "U_over_U0",
+        "P_over_P0",
+        "economy",
+        "te_amplitude_over_A0",
+        "cm_amplitude_over_A0",
+        "mean_force_over_F0_x",
+        "mean_force_over_F0_y",
+        "mean_force_over_F0_z",
+        "phase_lag_over_pi",
+        "st_leading",
+        "st_trailing",
+        "drive_force_amplitude_over_F0",
+        "te_angle",
+        "relative_angle",
+        "mean_moment_x",
+        "mean_moment_y",
+        "mean_moment_z",
+        "mean_moment_over_F0L_x",
+        "mean_moment_over_F0L_y",
+        "mean_moment_over_F0L_z",
+        "frame_velocity_over_U0",
+    ];
+
+    /// The values of [`Self::NAMES`], in that order.
+    pub fn values(&self) -> [f64; 21] {
+        let [fx, fy, fz] = self.mean_force_over_f0;
+        let [mx, my, mz] = self.mean_moment;
+        let [nx, ny, nz] = self.mean_moment_over_f0l;
+        [
+            self.u_over_u0,
+            self.p_over_p0,
+            self.economy,
+            self.te_amplitude_over_a0,
+            self.cm_amplitude_over_a0,
+            fx,
+            fy,
+            fz,
+            self.phase_lag_over_pi,
+            self.st_leading,
+            self.st_trailing,
+            self.drive_force_amplitude_over_f0,
+            self.te_angle,
+            self.relative_angle,
+            mx,
+            my,
+            mz,
+            nx,
+            ny,
+            nz,
+            self.frame_velocity_over_u0,
+        ]
+    }
+
+    /// The inverse of [`Self::values`] (for means over periods).
+    fn from_values(period: usize, v: [f64; 21]) -> PeriodMeasures {
+        PeriodMeasures {
+            period,
+            u_over_u0: v[0],
+            p_over_p0: v[1],
+            economy: v[2],
+            te_amplitude_over_a0: v[3],
+            cm_amplitude_over_a0: v[4],
+            mean_force_over_f0: [v[5], v[6], v[7]],
+            phase_lag_over_pi: v[8],
+            st_leading: v[9],
+            st_trailing: v[10],
+            drive_force_amplitude_over_f0: v[11],
+            te_angle: v[12],
+            relative_angle: v[13],
+            mean_moment: [v[14], v[15], v[16]],
+            mean_moment_over_f0l: [v[17], v[18], v[19]],
+            frame_velocity_over_u0: v[20],
+        }
+    }
+}
+
 /// Phase θ of a signal x(t) ≈ X cos(ωt − θ) sampled at `t`, from its first Fourier
 /// coefficient Σ x e^{−iωt} = (N X / 2) e^{−iθ}.
 fn phase(samples: impl Iterator<Item = (f64, f64)>, omega: f64) -> f64 {
@@ -210,31 +290,20 @@ pub fn build(
     let steady = steady_window(&periods, held, settings.steady_periods).map(|first| {
         let s = &periods[first..];
         let n = s.len() as f64;
-        let m = |f: &dyn Fn(&PeriodMeasures) -> f64| s.iter().map(f).sum::<f64>() / n;
-        serde_json::json!({
-            "window": window,
-            "first_period": first,
-            "periods": s.len(),
-            "U_over_U0": m(&|p| p.u_over_u0),
-            "P_over_P0": m(&|p| p.p_over_p0),
-            "economy": m(&|p| p.economy),
-            "te_amplitude_over_A0": m(&|p| p.te_amplitude_over_a0),
-            "cm_amplitude_over_A0": m(&|p| p.cm_amplitude_over_a0),
-            "phase_lag_over_pi": m(&|p| p.phase_lag_over_pi),
-            "st_leading": m(&|p| p.st_leading),
-            "st_trailing": m(&|p| p.st_trailing),
-            "drive_force_amplitude_over_F0": m(&|p| p.drive_force_amplitude_over_f0),
-            "mean_force_over_F0": [
-                m(&|p| p.mean_force_over_f0[0]),
-                m(&|p| p.mean_force_over_f0[1]),
-                m(&|p| p.mean_force_over_f0[2]),
-            ],
-            "te_angle": m(&|p| p.te_angle),
-            "relative_angle": m(&|p| p.relative_angle),
-            "mean_moment": ([0, 1, 2].map(|c| m(&|p| p.mean_moment[c]))),
-            "mean_moment_over_F0L": ([0, 1, 2].map(|c| m(&|p| p.mean_moment_over_f0l[c]))),
-            "frame_velocity_over_U0": m(&|p| p.frame_velocity_over_u0),
-        })
+        let mut sum = [0.0; 21];
+        for p in s {
+            for (a, v) in sum.iter_mut().zip(p.values()) {
+                *a += v;
+            }
+        }
+        let mean = PeriodMeasures::from_values(first, sum.map(|a| a / n));
+        let mut steady = serde_json::to_value(mean).expect("measures serialise");
+        let obj = steady.as_object_mut().expect("measures are an object");
+        obj.remove("period");
+        obj.insert("window".into(), window.into());
+        obj.insert("first_period".into(), first.into());
+        obj.insert("periods".into(), s.len().into());
+        steady
     });
     let last = rec.rows.last().map(|r| r.values.to_vec());
     let coupling = timing.transport_s + timing.solid_s;

@@ -8,30 +8,8 @@ use serde_json::Value;
 use std::path::Path;
 
 /// The steady-state quantities of `summary.json` (`steady`), vectors split into `_x`, `_y`,
-/// `_z`.
-pub const QUANTITIES: &[&str] = &[
-    "U_over_U0",
-    "P_over_P0",
-    "economy",
-    "te_amplitude_over_A0",
-    "cm_amplitude_over_A0",
-    "phase_lag_over_pi",
-    "st_leading",
-    "st_trailing",
-    "drive_force_amplitude_over_F0",
-    "mean_force_over_F0_x",
-    "mean_force_over_F0_y",
-    "mean_force_over_F0_z",
-    "te_angle",
-    "relative_angle",
-    "mean_moment_x",
-    "mean_moment_y",
-    "mean_moment_z",
-    "mean_moment_over_F0L_x",
-    "mean_moment_over_F0L_y",
-    "mean_moment_over_F0L_z",
-    "frame_velocity_over_U0",
-];
+/// `_z`: the measures of every period, in the order of `periods.csv`.
+pub const QUANTITIES: &[&str] = &crate::record::summary::PeriodMeasures::NAMES;
 
 /// Axis title of a quantity in figures, with its scale (docs/method.md §1, §5).
 pub fn quantity_label(q: &str) -> String {
