@@ -239,8 +239,8 @@ impl SwimmerSpec {
                 ),
             ));
         }
-        // Leapfrog with the damping at the half-step velocity is stable for
-        // (ω Δt)² + 4 ζ ω Δt < 4 (Jury's conditions); 10 % margin, as above.
+        // Leapfrog with a damping rate λ at the half-step velocity is stable for
+        // (ω Δt)² + 2 λ Δt < 4 (Jury's conditions), λ = 2 ζ ω here; 10 % margin, as above.
         let wdt = omega_bend * dt;
         if wdt * wdt + 4.0 * self.bending_damping * wdt >= 0.9 * 4.0 {
             return Err(SpecError::invalid(
@@ -255,6 +255,22 @@ impl SwimmerSpec {
         }
         let m_mean = sigma * cell;
         let dashpot = self.dashpot * (2.0 * stretch_stiffness * m_mean).sqrt();
+        // The link dashpots damp the in-plane zone-boundary mode (ω² = 6 k_s / m) at
+        // λ = 6 α / m on the lightest nodes: the bending dashpots' bound above.
+        let sdt = omega_stretch * dt;
+        let ldt = 6.0 * dashpot / (sigma_min * cell) * dt;
+        if sdt * sdt + 2.0 * ldt >= 0.9 * 4.0 {
+            return Err(SpecError::invalid(
+                "swimmer.dashpot",
+                format!(
+                    "unstable solid time step: in-plane waves of ω = {omega_stretch} at Δt_s = {dt} \
+                     allow a dashpot below {} of critical, got {}; lower it (bending is damped by \
+                     swimmer.bending_damping) or raise run.substeps",
+                    self.dashpot * (0.9 * 4.0 - sdt * sdt) / (2.0 * ldt),
+                    self.dashpot
+                ),
+            ));
+        }
         Ok(SwimmerDerived {
             areal_density: sigma,
             mean_width: w,
@@ -372,6 +388,23 @@ mod tests {
                 .to_string();
             assert!(err.starts_with("swimmer.bending_damping:"), "{err}");
         }
+    }
+
+    /// Link dashpots: with the default k_s (ω Δt_s = 2/√3 for the in-plane zone-boundary
+    /// mode) λ Δt_s = 4 α' on a uniform plate (α' in units of critical), so the damped
+    /// leapfrog's bound 4/3 + 8 α' < 0.9 · 4 admits α' < 0.283: the reduced studies' 0.2 runs
+    /// and 0.4, which diverged at step 5 in the coupled run, is refused naming the key.
+    #[test]
+    fn link_dashpot_is_checked_against_the_leapfrog_bound() {
+        let at = |a: f64| spec(&[&format!("swimmer.dashpot={a}")]);
+        assert!(at(0.2).is_ok());
+        assert!(at(0.28).is_ok());
+        let err = at(0.29).unwrap_err().to_string();
+        assert!(
+            err.starts_with("swimmer.dashpot: unstable solid time step"),
+            "{err}"
+        );
+        assert!(at(0.4).is_err());
     }
 
     /// An unstable time step is refused with the key and the bound.
