@@ -256,6 +256,17 @@ fn summaries_from_another_machine_are_taken_up() {
         )
         .unwrap();
     }
+    // One written before a spec key existed: it lacks the key, which is at its default here.
+    // (The line is cut out of the text: a JSON round trip could re-round its numbers.)
+    let older = here.join("cases/AR=2.5/summary.json");
+    let text = String::from_utf8(read(&older)).unwrap();
+    let cut: String = text
+        .lines()
+        .filter(|l| !l.trim_start().starts_with("\"bending_damping\""))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_eq!(cut.lines().count() + 1, text.lines().count());
+    std::fs::write(&older, cut).unwrap();
     let o = study(&study_args(
         &file,
         &here,

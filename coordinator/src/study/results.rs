@@ -182,6 +182,17 @@ pub fn write(dir: &Path, study: &Study, rows: &[Row]) -> std::io::Result<()> {
 mod tests {
     use super::*;
 
+    /// results.csv holds the values summary.json records: serde_json reads them exactly (its
+    /// `float_roundtrip` feature; the default parser was one ulp off on this value of a study).
+    #[test]
+    fn summary_numbers_are_read_exactly() {
+        for text in ["3.2374983394197413e-34", "0.1", "1.0986122886681098"] {
+            let v: Value = serde_json::from_str(text).unwrap();
+            let exact = text.parse::<f64>().unwrap();
+            assert_eq!(v.as_f64().unwrap().to_bits(), exact.to_bits(), "{text}");
+        }
+    }
+
     #[test]
     fn vector_quantities_are_split() {
         let s = serde_json::json!({"U_over_U0": 1.5, "mean_force_over_F0": [0.1, -0.2, 0.3]});
