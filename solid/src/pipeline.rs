@@ -175,7 +175,6 @@ impl Plate {
         let prescribed = (0..n as u32)
             .filter(|&v| lattice.prescribed[v as usize])
             .collect();
-
         let mut plate = Plate {
             constants,
             state: PlateState {
