@@ -117,38 +117,29 @@ fn sphere_drag(two_level: bool, steps: usize) -> f64 {
     let (verts, tris) = mesh::sphere([32.0, 16.0, 16.0], 3.0, 3);
     let n = verts.len();
     let vel = vec![[0.0; 3]; n];
-    let mut s = if two_level {
-        let mut s = SurfaceSolver::<f64>::with_config(
-            &LevelConfig {
-                dims: [32, 16, 16],
-                viscosity: nu,
-                force: [0.0; 3],
-                free_stream: [u, 0.0, 0.0],
-                origin: [16.5, 8.5, 8.5],
-                memory_limit: None,
-            },
-            tris,
-            n,
-        )
-        .unwrap();
+    // The fine level: the whole box, or the box around the sphere inside a coarse level.
+    let (dims, origin) = if two_level {
+        ([32, 16, 16], [16.5, 8.5, 8.5])
+    } else {
+        ([64, 32, 32], [0.5, 0.5, 0.5])
+    };
+    let mut s = SurfaceSolver::<f64>::with_config(
+        &LevelConfig {
+            dims,
+            viscosity: nu,
+            force: [0.0; 3],
+            free_stream: [u, 0.0, 0.0],
+            origin,
+            memory_limit: None,
+        },
+        tris,
+        n,
+    )
+    .unwrap();
+    if two_level {
         s.add_coarse_level([32, 16, 16], [16, 8, 8], [u, 0.0, 0.0], None)
             .unwrap();
-        s
-    } else {
-        SurfaceSolver::<f64>::with_config(
-            &LevelConfig {
-                dims: [64, 32, 32],
-                viscosity: nu,
-                force: [0.0; 3],
-                free_stream: [u, 0.0, 0.0],
-                origin: [0.5, 0.5, 0.5],
-                memory_limit: None,
-            },
-            tris,
-            n,
-        )
-        .unwrap()
-    };
+    }
     let mut sum = 0.0;
     for step in 0..steps {
         let fx: f64 = s.step(&verts, &vel).unwrap().iter().map(|f| f[0]).sum();
