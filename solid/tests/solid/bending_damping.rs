@@ -1,7 +1,7 @@
 //! Bending dashpots (docs/method.md eq. 60): Rayleigh damping of each bending mode, and the
 //! explicit exchange's lagged feedback that they keep bounded.
 
-use crate::common::plate;
+use crate::common::{momenta, plate};
 use solid::{modal, Plate};
 
 /// The reduced-resolution Ch. 4 plate that diverged in the coupled run: AR 0.5, T = 2.5,
@@ -154,24 +154,15 @@ fn bending_dashpots_keep_the_momentum_of_a_free_plate() {
         .iter()
         .map(|r| [0.0, 0.001, 0.01 * (r[0] * 0.9).sin() * (r[1] * 0.7).cos()])
         .collect();
-    let momentum = |p: &Plate| {
-        let mut m = [0.0; 3];
-        for (v, &mass) in p.velocities().iter().zip(&l.mass) {
-            for k in 0..3 {
-                m[k] += mass * v[k];
-            }
-        }
-        m
-    };
     p.set_positions_velocities(&pos, &vel);
     p.set_external_nodal_forces(&vec![[0.0; 3]; l.len()])
         .unwrap();
-    let m0 = momentum(&p);
+    let (m0, _) = momenta(&p);
     let e0 = p.kinetic_energy();
     for _ in 0..200 {
         p.step_fluid_step();
     }
-    let m1 = momentum(&p);
+    let (m1, _) = momenta(&p);
     let scale = l.mass.iter().sum::<f64>() * 0.01;
     for k in 0..3 {
         assert!(

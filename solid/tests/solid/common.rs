@@ -28,3 +28,46 @@ pub(crate) fn mean_beta3(a: f64) -> f64 {
         .sum::<f64>()
         / n as f64
 }
+
+/// A deterministic, non-trivial state of a released plate: bent, twisted, moving (the
+/// massless ghost nodes at rest).
+pub(crate) fn set_free_moving_state(p: &mut Plate) {
+    let l = p.lattice();
+    let (pos, vel): (Vec<_>, Vec<_>) = l
+        .rest
+        .iter()
+        .zip(&l.plate_node)
+        .map(|(r, &node)| {
+            if node {
+                (
+                    [r[0], r[1], 0.002 * r[0] * r[0] + 0.01 * r[0] * r[1]],
+                    [0.01 * (r[1] * 0.3).sin(), 0.003, 0.02 * (r[0] * 0.2).cos()],
+                )
+            } else {
+                (*r, [0.0; 3])
+            }
+        })
+        .unzip();
+    p.set_positions_velocities(&pos, &vel);
+}
+
+/// Linear and angular momentum (about the origin) of the plate's nodes.
+pub(crate) fn momenta(p: &Plate) -> ([f64; 3], [f64; 3]) {
+    let mut lin = [0.0; 3];
+    let mut ang = [0.0; 3];
+    for ((&m, r), u) in p
+        .lattice()
+        .mass
+        .iter()
+        .zip(p.positions())
+        .zip(p.velocities())
+    {
+        for c in 0..3 {
+            lin[c] += m * u[c];
+        }
+        ang[0] += m * (r[1] * u[2] - r[2] * u[1]);
+        ang[1] += m * (r[2] * u[0] - r[0] * u[2]);
+        ang[2] += m * (r[0] * u[1] - r[1] * u[0]);
+    }
+    (lin, ang)
+}

@@ -1,6 +1,6 @@
 //! Conservation laws, dashpot insensitivity and bit-exact resume of the dynamic plate.
 
-use crate::common::plate;
+use crate::common::{momenta, plate, set_free_moving_state};
 use shared::Spec;
 use solid::{diagnostics, modal, statics, Plate};
 use std::f64::consts::PI;
@@ -42,42 +42,7 @@ fn free_plate_conserves_momentum() {
     let mut p = plate(&["actuation.kind=none", "swimmer.dashpot=0.05"]);
     p.release_leading_edge();
     let l = p.lattice().clone();
-    // A deterministic, non-trivial state: bent, twisted, moving.
-    let pos: Vec<[f64; 3]> = l
-        .rest
-        .iter()
-        .map(|r| [r[0], r[1], 0.002 * r[0] * r[0] + 0.01 * r[0] * r[1]])
-        .collect();
-    let vel: Vec<[f64; 3]> = l
-        .rest
-        .iter()
-        .map(|r| [0.01 * (r[1] * 0.3).sin(), 0.003, 0.02 * (r[0] * 0.2).cos()])
-        .collect();
-    let ghost_free: Vec<usize> = (0..l.len()).filter(|&v| l.plate_node[v]).collect();
-    let (pos, vel): (Vec<_>, Vec<_>) = (0..l.len())
-        .map(|v| {
-            if l.plate_node[v] {
-                (pos[v], vel[v])
-            } else {
-                (l.rest[v], [0.0; 3])
-            }
-        })
-        .unzip();
-    p.set_positions_velocities(&pos, &vel);
-    let momenta = |p: &Plate| {
-        let mut lin = [0.0; 3];
-        let mut ang = [0.0; 3];
-        for &v in &ghost_free {
-            let (m, r, u) = (l.mass[v], p.positions()[v], p.velocities()[v]);
-            for c in 0..3 {
-                lin[c] += m * u[c];
-            }
-            ang[0] += m * (r[1] * u[2] - r[2] * u[1]);
-            ang[1] += m * (r[2] * u[0] - r[0] * u[2]);
-            ang[2] += m * (r[0] * u[1] - r[1] * u[0]);
-        }
-        (lin, ang)
-    };
+    set_free_moving_state(&mut p);
     let (l0, a0) = momenta(&p);
     for _ in 0..200 {
         p.step_fluid_step();
