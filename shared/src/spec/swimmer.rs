@@ -239,16 +239,16 @@ impl SwimmerSpec {
                 ),
             ));
         }
-        // Leapfrog with a damping rate λ at the half-step velocity is stable for
-        // (ω Δt)² + 2 λ Δt < 4 (Jury's conditions), λ = 2 ζ ω here; 10 % margin, as above.
+        // The bending dashpots damp the fastest bending mode at λ = 2 ζ ω.
         let wdt = omega_bend * dt;
-        if wdt * wdt + 4.0 * self.bending_damping * wdt >= 0.9 * 4.0 {
+        let room = max_damping_step(wdt);
+        if 2.0 * self.bending_damping * wdt >= room {
             return Err(SpecError::invalid(
                 "swimmer.bending_damping",
                 format!(
                     "unstable solid time step: bending waves of ω = {omega_bend} at Δt_s = {dt} \
                      allow a damping ratio below {}, got {}; lower it or raise run.substeps",
-                    (0.9 * 4.0 - wdt * wdt) / (4.0 * wdt),
+                    room / (2.0 * wdt),
                     self.bending_damping
                 ),
             ));
@@ -256,17 +256,17 @@ impl SwimmerSpec {
         let m_mean = sigma * cell;
         let dashpot = self.dashpot * (2.0 * stretch_stiffness * m_mean).sqrt();
         // The link dashpots damp the in-plane zone-boundary mode (ω² = 6 k_s / m) at
-        // λ = 6 α / m on the lightest nodes: the bending dashpots' bound above.
-        let sdt = omega_stretch * dt;
+        // λ = 6 α / m on the lightest nodes.
         let ldt = 6.0 * dashpot / (sigma_min * cell) * dt;
-        if sdt * sdt + 2.0 * ldt >= 0.9 * 4.0 {
+        let room = max_damping_step(omega_stretch * dt);
+        if ldt >= room {
             return Err(SpecError::invalid(
                 "swimmer.dashpot",
                 format!(
                     "unstable solid time step: in-plane waves of ω = {omega_stretch} at Δt_s = {dt} \
                      allow a dashpot below {} of critical, got {}; lower it (bending is damped by \
                      swimmer.bending_damping) or raise run.substeps",
-                    self.dashpot * (0.9 * 4.0 - sdt * sdt) / (2.0 * ldt),
+                    self.dashpot * room / ldt,
                     self.dashpot
                 ),
             ));
@@ -302,6 +302,13 @@ impl SwimmerSpec {
     pub fn trailing_width(&self) -> f64 {
         self.leading_width() / self.width_ratio
     }
+}
+
+/// The largest λ Δt the leapfrog allows for a mode of ω Δt = `w_dt` damped at rate λ at the
+/// half-step velocity: (ω Δt)² + 2 λ Δt < 4 (Jury's conditions), with the 10 % margin of the
+/// undamped bound.
+fn max_damping_step(w_dt: f64) -> f64 {
+    0.5 * (0.9 * 4.0 - w_dt * w_dt)
 }
 
 /// Constants derived from `[swimmer]` with the other sections (lattice units).
