@@ -1,8 +1,12 @@
 //! `fluid bench`: memory bandwidth and solver MLUPS measured in the same run, and the
-//! roofline fraction MLUPS / (bandwidth / (38 × bytes per population)).
+//! roofline fraction MLUPS / (bandwidth / bytes moved per node update).
 //!
 //! Cases, each in f32, f64 and the two 16-bit storage formats (`f16s`, `f16c`):
 //! - `periodic_box`: the bulk kernel alone on a 128³ periodic box;
+//! - `field_sweep`: the field sweep alone ([`Level::field_stats`]: momentum, largest speed,
+//!   NaN/Mach scan) over the same box, which the coupled run does every `run.output_interval`
+//!   steps. It reads each population once, so its bytes per node are 19 × the population's and
+//!   its "MLUPS" count nodes swept;
 //! - `plate_fine_box`: one periodic level (the seed's 200 × 100 × 150 fine box) with a
 //!   plunging plate, through `SurfaceSolver::step`;
 //! - `two_level_default` and `two_level_seed`: what `coordinator run` steps — the README's
@@ -166,6 +170,18 @@ impl Plunge {
     }
 }
 
+struct FieldSweep<T: Stored>(Level<T>);
+
+impl<T: Stored> Timed for FieldSweep<T> {
+    fn run(&mut self, steps: u64) -> f64 {
+        let t = Instant::now();
+        for _ in 0..steps {
+            std::hint::black_box(self.0.field_stats(crate::moments::Region::All));
+        }
+        t.elapsed().as_secs_f64()
+    }
+}
+
 struct PlateBox<T: Stored> {
     solver: SurfaceSolver<T>,
     plunge: Plunge,
@@ -291,6 +307,21 @@ fn periodic_case<T: Stored>(n: usize, steps: u64) -> Case {
     }
 }
 
+fn sweep_case<T: Stored>(n: usize, steps: u64) -> Case {
+    let dims = [n; 3];
+    let mut lvl = Level::<T>::new(dims, 0.01, [0.0; 3]);
+    lvl.init_equilibrium(|p| (0.0, [0.02 * ((p[1] as f64) * 0.1).sin(), 0.0, 0.0]));
+    // One kernel step, so the sweep reads the odd step's layout (the harder one) as well.
+    lvl.stream_collide();
+    let mut result = result::<T>("field_sweep", dims, None, steps);
+    result.bytes_per_cell_update = 19 * T::BYTES;
+    Case {
+        result,
+        timed: Box::new(FieldSweep(lvl)),
+        seconds: Vec::new(),
+    }
+}
+
 fn plate_case<T: Stored>(quick: bool, steps: u64) -> Case {
     let spec = if quick {
         spec_with(
@@ -348,9 +379,9 @@ fn two_level_case<T: Stored>(name: &str, overrides: &[&str], steps: u64) -> Case
     }
 }
 
-/// Roofline fraction for `mlups` at `bandwidth` B/s with `bytes` per population.
+/// Roofline fraction for `mlups` at `bandwidth` B/s with `bytes` moved per node update.
 pub fn roofline_fraction(mlups: f64, bandwidth: f64, bytes: usize) -> f64 {
-    mlups * 1e6 / (bandwidth / (38.0 * bytes as f64))
+    mlups * 1e6 / (bandwidth / bytes as f64)
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -405,6 +436,7 @@ pub fn run(quick: bool, reps: usize, only: Option<&str>) -> BenchReport {
         }};
     }
     every_precision!("periodic_box", T => periodic_case::<T>(n, box_steps));
+    every_precision!("field_sweep", T => sweep_case::<T>(n, box_steps));
     every_precision!("plate_fine_box", T => plate_case::<T>(quick, plate_steps));
     every_precision!(two_name, T => two_level_case::<T>(two_name, grid, two_steps));
     if !quick {
@@ -440,8 +472,7 @@ pub fn run(quick: bool, reps: usize, only: Option<&str>) -> BenchReport {
             r.mlups = median(&mut m);
             r.mlups_min = m[0];
             r.mlups_max = m[m.len() - 1];
-            r.roofline_fraction =
-                roofline_fraction(r.mlups, bandwidth, r.bytes_per_cell_update / 38);
+            r.roofline_fraction = roofline_fraction(r.mlups, bandwidth, r.bytes_per_cell_update);
             r
         })
         .collect();
@@ -487,6 +518,7 @@ mod tests {
         let each = |c: &'static str| [c; 4];
         let want: Vec<&str> = [
             each("periodic_box"),
+            each("field_sweep"),
             each("plate_fine_box"),
             each("two_level_quick"),
         ]
@@ -502,11 +534,12 @@ mod tests {
             if c.precision == "f32" {
                 assert_eq!(c.speedup_over_f32, Some(1.0));
             }
+            let per_population = if c.case == "field_sweep" { 19 } else { 38 };
             if c.precision.starts_with("f16") {
-                assert_eq!(c.bytes_per_cell_update, 76);
+                assert_eq!(c.bytes_per_cell_update, 2 * per_population);
             }
         }
-        let two = &r.cases[8];
+        let two = &r.cases[12];
         assert_eq!(two.coarse_cells, Some([40, 20, 24]));
         assert_eq!(
             two.updates_per_step,

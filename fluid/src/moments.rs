@@ -10,7 +10,7 @@
 
 use crate::lattice::{opposite, C};
 use crate::level::Level;
-use crate::real::Stored;
+use crate::real::{Real, Stored};
 use rayon::prelude::*;
 
 /// Lattice speed of sound, c_s = 1/√3.
@@ -115,39 +115,34 @@ impl RowSource {
         sums(&g)
     }
 
-    /// (δρ, j) of nodes x0 .. x0 + LANES, all within 1 ..= nx − 2.
+    /// (δρ, j) of nodes x0 .. x0 + LANES, all within 1 ..= nx − 2. The directions are taken
+    /// in order and each is added to the sums it belongs to straight away, which is the order
+    /// of [`sums`] (so the bits are the same) and keeps just the four sums in registers.
+    /// `HW`: as [`Stored::load`].
     #[inline(always)]
-    fn chunk<T: Stored>(&self, raw: &[T], x0: usize) -> [[f64; LANES]; 4] {
-        let mut g = [[0.0; LANES]; 19];
-        for (i, gi) in g.iter_mut().enumerate() {
+    fn chunk<T: Stored, const HW: bool>(&self, raw: &[T], x0: usize) -> [Chunk; 4] {
+        let g: [Chunk; 19] = std::array::from_fn(|i| {
             let s = (self.start[i] as i64 + x0 as i64 - self.shift[i]) as usize;
-            for (v, r) in gi.iter_mut().zip(&raw[s..s + LANES]) {
-                *v = r.to_f64();
-            }
-        }
+            let row = &raw[s..s + LANES];
+            // SAFETY: `row` holds LANES values; HW only where the caller enabled F16C.
+            unsafe { T::load::<LANES, HW>(row.as_ptr()) }.map(Real::to_f64)
+        });
         let mut out = [[0.0; LANES]; 4];
         for l in 0..LANES {
-            let mut d = 0.0;
-            for gi in &g {
-                d += gi[l];
-            }
-            out[0][l] = d;
-            out[1][l] = g[1][l] - g[2][l] + g[7][l] - g[8][l] + g[9][l] - g[10][l] + g[11][l]
-                - g[12][l]
-                + g[13][l]
-                - g[14][l];
-            out[2][l] = g[3][l] - g[4][l] + g[7][l] - g[8][l] - g[9][l] + g[10][l] + g[15][l]
-                - g[16][l]
-                + g[17][l]
-                - g[18][l];
-            out[3][l] = g[5][l] - g[6][l] + g[11][l] - g[12][l] - g[13][l] + g[14][l] + g[15][l]
-                - g[16][l]
-                - g[17][l]
-                + g[18][l];
+            let g: [f64; 19] = std::array::from_fn(|i| g[i][l]);
+            out[0][l] = g.iter().sum();
+            (out[1][l], out[2][l], out[3][l]) = (
+                g[1] - g[2] + g[7] - g[8] + g[9] - g[10] + g[11] - g[12] + g[13] - g[14],
+                g[3] - g[4] + g[7] - g[8] - g[9] + g[10] + g[15] - g[16] + g[17] - g[18],
+                g[5] - g[6] + g[11] - g[12] - g[13] + g[14] + g[15] - g[16] - g[17] + g[18],
+            );
         }
         out
     }
 }
+
+/// One quantity of LANES consecutive nodes.
+type Chunk = [f64; LANES];
 
 /// δρ = Σ g_i and j = Σ c_i g_i of one node (as in `collision::moments`).
 #[inline(always)]
@@ -172,7 +167,7 @@ fn for_each_node<T: Stored>(
     let mut x = a;
     while x < b {
         if x >= 1 && x + LANES < nx && x + LANES <= b {
-            let c = src.chunk(raw, x);
+            let c = src.chunk::<T, false>(raw, x);
             for (l, d) in c[0].iter().enumerate() {
                 f(x + l, [*d, c[1][l], c[2][l], c[3][l]]);
             }
@@ -219,7 +214,12 @@ impl Limits {
 /// result is the same for any thread count; the arithmetic per node is whole-chunk, without
 /// branches, and the exact first unstable node is found afterwards, only in a suspect row.
 #[inline(always)]
-fn row_stats<T: Stored>(src: &RowSource, raw: &[T], (a, b): (usize, usize), k: Limits) -> RowStats {
+fn row_stats<T: Stored, const HW: bool>(
+    src: &RowSource,
+    raw: &[T],
+    (a, b): (usize, usize),
+    k: Limits,
+) -> RowStats {
     let mut lane_p = [[0.0f64; LANES]; 3];
     let mut lane_u2 = [0.0f64; LANES];
     let mut lane_ok = [true; LANES];
@@ -239,17 +239,23 @@ fn row_stats<T: Stored>(src: &RowSource, raw: &[T], (a, b): (usize, usize), k: L
     let nx = src.nx;
     let mut x = a;
     while x < b {
-        if x >= 1 && x + LANES < nx && x + LANES <= b {
-            let c = src.chunk(raw, x);
+        // A chunk of interior nodes (1 ..= nx − 2) that starts at x, or earlier where the row
+        // ends within it; its lanes outside x..b are masked off, so only the two end nodes
+        // of a row, which wrap, go node by node.
+        let x0 = x.min(nx.saturating_sub(LANES + 1));
+        if x >= 1 && x + 1 < nx && x0 >= 1 {
+            let (lo, hi) = (x - x0, (b - x0).min(LANES));
+            let c = src.chunk::<T, HW>(raw, x0);
             for l in 0..LANES {
+                let inside = l >= lo && l < hi;
                 let (m, u2, stable) = k.node([c[0][l], c[1][l], c[2][l], c[3][l]]);
                 for (p, v) in lane_p.iter_mut().zip(m) {
-                    p[l] += v;
+                    p[l] += if inside { v } else { 0.0 };
                 }
-                lane_u2[l] = lane_u2[l].max(u2);
-                lane_ok[l] &= stable;
+                lane_u2[l] = lane_u2[l].max(if inside { u2 } else { 0.0 });
+                lane_ok[l] &= stable || !inside;
             }
-            x += LANES;
+            x = x0 + hi;
         } else {
             one(&mut out, src.node(raw, x));
             x += 1;
@@ -270,7 +276,12 @@ type PlaneStats = ([f64; 3], f64, Option<([usize; 3], Unstable)>);
 
 /// One z plane of [`Level::field_stats`].
 #[inline(always)]
-fn plane_stats<T: Stored>(level: &Level<T>, region: Region, z: usize, k: Limits) -> PlaneStats {
+fn plane_stats<T: Stored, const HW: bool>(
+    level: &Level<T>,
+    region: Region,
+    z: usize,
+    k: Limits,
+) -> PlaneStats {
     let [nx, ny, _] = level.dims();
     let raw = level.populations().raw();
     let mut p = [0.0; 3];
@@ -283,7 +294,7 @@ fn plane_stats<T: Stored>(level: &Level<T>, region: Region, z: usize, k: Limits)
         }
         let src = RowSource::new(level, y, z);
         for range in ranges {
-            let r = row_stats(&src, raw, range, k);
+            let r = row_stats::<T, HW>(&src, raw, range, k);
             for (pa, v) in p.iter_mut().zip(r.momentum) {
                 *pa += v;
             }
@@ -318,20 +329,20 @@ fn first_unstable_in_row<T: Stored>(
     })
 }
 
-/// [`plane_stats`] compiled for AVX2 and FMA (the chunk arithmetic then runs four f64 lanes
-/// per instruction).
+/// [`plane_stats`] compiled for AVX2, FMA and F16C (the chunk arithmetic then runs four f64
+/// lanes per instruction, and the 16-bit formats load through the hardware conversion).
 ///
 /// # Safety
-/// The CPU must support AVX2 and FMA.
+/// The CPU must support AVX2, FMA and F16C.
 #[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
+#[target_feature(enable = "avx2,fma,f16c")]
 unsafe fn plane_stats_avx2<T: Stored>(
     level: &Level<T>,
     region: Region,
     z: usize,
     k: Limits,
 ) -> PlaneStats {
-    plane_stats(level, region, z, k)
+    plane_stats::<T, true>(level, region, z, k)
 }
 
 impl<T: Stored> Level<T> {
@@ -345,17 +356,18 @@ impl<T: Stored> Level<T> {
         };
         #[cfg(target_arch = "x86_64")]
         let wide = std::arch::is_x86_feature_detected!("avx2")
-            && std::arch::is_x86_feature_detected!("fma");
+            && std::arch::is_x86_feature_detected!("fma")
+            && std::arch::is_x86_feature_detected!("f16c");
         #[cfg(not(target_arch = "x86_64"))]
         let wide = false;
         let plane = |z: usize| {
             #[cfg(target_arch = "x86_64")]
             if wide {
-                // SAFETY: AVX2 and FMA were detected just above.
+                // SAFETY: AVX2, FMA and F16C were detected just above.
                 return unsafe { plane_stats_avx2(self, region, z, k) };
             }
             let _ = wide;
-            plane_stats(self, region, z, k)
+            plane_stats::<T, false>(self, region, z, k)
         };
         let planes: Vec<_> = (0..nz).into_par_iter().map(plane).collect();
         let mut stats = FieldStats {
@@ -400,8 +412,8 @@ impl<T: Stored> Level<T> {
 mod tests {
     use super::*;
 
-    fn stirred(dims: [usize; 3], steps: usize) -> Level<f32> {
-        let mut lvl = Level::<f32>::new(dims, 0.02, [1e-5, 0.0, -2e-5]);
+    fn stirred<T: Stored>(dims: [usize; 3], steps: usize) -> Level<T> {
+        let mut lvl = Level::<T>::new(dims, 0.02, [1e-5, 0.0, -2e-5]);
         lvl.init_equilibrium(|p| {
             let s = (p[0] as f64 * 0.7 + p[1] as f64 * 1.3 + p[2] as f64 * 0.4).sin();
             (
@@ -416,7 +428,7 @@ mod tests {
     }
 
     /// The slow twin: node_moments node by node, x fastest.
-    fn slow(lvl: &Level<f32>, keep: impl Fn([usize; 3]) -> bool) -> ([f64; 3], f64) {
+    fn slow<T: Stored>(lvl: &Level<T>, keep: impl Fn([usize; 3]) -> bool) -> ([f64; 3], f64) {
         let [nx, ny, nz] = lvl.dims();
         let (mut p, mut umax) = ([0.0; 3], 0.0f64);
         for z in 0..nz {
@@ -438,14 +450,23 @@ mod tests {
 
     #[test]
     fn sweep_equals_node_by_node_at_both_parities_and_for_each_region() {
-        // Rows of 21: the end nodes, two vector chunks and a scalar tail.
+        sweep_equals_node_by_node::<f32>();
+        sweep_equals_node_by_node::<f64>();
+        // The 16-bit formats load through the hardware conversion where there is one.
+        sweep_equals_node_by_node::<crate::real::F16s>();
+        sweep_equals_node_by_node::<crate::real::F16c>();
+    }
+
+    fn sweep_equals_node_by_node<T: Stored>() {
+        // Rows of 21: the wrapping end nodes, two whole chunks and one that starts early and
+        // is masked; the box's rows a whole chunk and a masked one.
         let b = NodeBox {
             lo: [2, 1, 1],
             hi: [15, 4, 3],
         };
         let inside = |n: [usize; 3]| (0..3).all(|a| n[a] >= b.lo[a] && n[a] < b.hi[a]);
         for steps in [2, 3] {
-            let lvl = stirred([21, 5, 4], steps);
+            let lvl = stirred::<T>([21, 5, 4], steps);
             for (region, keep) in [
                 (
                     Region::All,
@@ -488,7 +509,7 @@ mod tests {
 
     #[test]
     fn first_unstable_node_is_the_lowest_in_x_fastest_order() {
-        let mut lvl = stirred([6, 5, 4], 2);
+        let mut lvl = stirred::<f32>([6, 5, 4], 2);
         let put = |lvl: &mut Level<f32>, n: [i64; 3], v: f64| {
             let i = lvl.incoming_indices(n)[1];
             lvl.set_value(i, v);

@@ -37,14 +37,22 @@ pub struct F16c(pub u16);
 /// (DROP = 13 for binary16, 12 for 1-4-11). The helpers below hold what they share.
 ///
 /// Widening: the sign moved to f32's place, the magnitude bits moved into f32's fields, and
-/// the finite value's f32 bits. As f32 bits the moved magnitude is the value times 2⁻¹¹², for
-/// normal and subnormal inputs alike, so one exact multiplication rebiases it.
+/// the finite value's f32 bits. A normal code only needs its exponent rebiased (15 → 127), an
+/// integer addition; a subnormal one is its mantissa, an exact integer, times the format's
+/// subnormal spacing 2^(DROP − 37). Both are exact, and neither touches an f32 subnormal
+/// (multiplying the moved bits by 2¹¹² would, for every |g| < 6.1e-5, and subnormal operands
+/// cost a microcode assist per value on x86: the 1-4-11 kernel ran at a tenth of its speed).
 #[inline(always)]
 fn widen_parts<const DROP: u32>(h: u16) -> (u32, u32, u32) {
     let h = u32::from(h);
     let sign = (h & 0x8000) << 16;
-    let shifted = (h & 0x7FFF) << DROP;
-    let finite = (f32::from_bits(shifted) * f32::from_bits((112 + 127) << 23)).to_bits();
+    let m = h & 0x7FFF;
+    let shifted = m << DROP;
+    let finite = if m < (1 << (23 - DROP)) {
+        (m as f32 * f32::from_bits((DROP + 127 - 37) << 23)).to_bits()
+    } else {
+        shifted + (112 << 23)
+    };
     (sign, shifted, finite)
 }
 
@@ -221,30 +229,36 @@ impl Stored for F16c {
 
 /// The 1-4-11 conversions of [`fp16c_to_f32`] and [`f32_to_fp16c`], eight values at a time
 /// in AVX2 integer operations (there is no hardware conversion for this format): the same
-/// steps, so the same bits.
+/// steps, so the same bits. They carry their own `target_feature`, so that a caller without
+/// it (a closure inside an AVX2 function does not inherit its features) makes one call per
+/// eight values instead of one per intrinsic; within AVX2 callers they inline.
 #[cfg(target_arch = "x86_64")]
 mod avx2 {
     use std::arch::x86_64::*;
 
     /// # Safety
-    /// AVX2 must be enabled in the caller; `src .. src + 8` readable, `dst .. dst + 8` writable.
-    #[inline(always)]
+    /// The CPU must support AVX2; `src .. src + 8` readable, `dst .. dst + 8` writable.
+    #[inline]
+    #[target_feature(enable = "avx2")]
     pub unsafe fn fp16c_to_f32x8(src: *const u16, dst: *mut f32) {
         // SAFETY: by the contract.
         unsafe {
             let h = _mm256_cvtepu16_epi32(_mm_loadu_si128(src.cast()));
             let sign = _mm256_slli_epi32::<16>(_mm256_and_si256(h, _mm256_set1_epi32(0x8000)));
-            let shifted = _mm256_slli_epi32::<12>(_mm256_and_si256(h, _mm256_set1_epi32(0x7FFF)));
-            let rebias = _mm256_castsi256_ps(_mm256_set1_epi32((112 + 127) << 23));
-            let mag = _mm256_mul_ps(_mm256_castsi256_ps(shifted), rebias);
-            let v = _mm256_or_ps(mag, _mm256_castsi256_ps(sign));
-            _mm256_storeu_ps(dst, v);
+            let m = _mm256_and_si256(h, _mm256_set1_epi32(0x7FFF));
+            let normal = _mm256_add_epi32(_mm256_slli_epi32::<12>(m), _mm256_set1_epi32(112 << 23));
+            let spacing = _mm256_castsi256_ps(_mm256_set1_epi32((12 + 127 - 37) << 23));
+            let sub = _mm256_castps_si256(_mm256_mul_ps(_mm256_cvtepi32_ps(m), spacing));
+            let tiny = _mm256_cmpgt_epi32(_mm256_set1_epi32(1 << 11), m);
+            let mag = _mm256_blendv_epi8(normal, sub, tiny);
+            _mm256_storeu_si256(dst.cast(), _mm256_or_si256(mag, sign));
         }
     }
 
     /// # Safety
     /// As [`fp16c_to_f32x8`].
-    #[inline(always)]
+    #[inline]
+    #[target_feature(enable = "avx2")]
     pub unsafe fn f32x8_to_fp16c(src: *const f32, dst: *mut u16) {
         // SAFETY: by the contract.
         unsafe {

@@ -197,8 +197,8 @@ fn bench_quick_json_has_the_issue_keys() {
     assert!(v["nt_copy_bytes_per_s"].as_f64().unwrap() > 0.0);
     assert!(["copy", "nt_copy", "rmw"].contains(&v["bandwidth_probe"].as_str().unwrap()));
     let cases = v["cases"].as_array().unwrap();
-    // Three cases in four precisions (f32, f64, f16s, f16c).
-    assert_eq!(cases.len(), 12);
+    // Four cases in four precisions (f32, f64, f16s, f16c).
+    assert_eq!(cases.len(), 16);
     for c in cases {
         for k in [
             "mlups",
@@ -226,6 +226,11 @@ fn bench_quick_json_has_the_issue_keys() {
         .find(|c| c["case"] == "periodic_box" && c["precision"] == "f16s")
         .unwrap();
     assert_eq!(f16_box["bytes_per_cell_update"].as_u64(), Some(76));
+    let sweep = cases
+        .iter()
+        .find(|c| c["case"] == "field_sweep" && c["precision"] == "f32")
+        .unwrap();
+    assert_eq!(sweep["bytes_per_cell_update"].as_u64(), Some(76));
 }
 
 #[test]
