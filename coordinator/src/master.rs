@@ -513,6 +513,23 @@ mod tests {
     }
 
     #[test]
+    fn a_failed_step_is_named_once() {
+        let err = MasterError::Slave {
+            role: Role::Fluid,
+            phase: "do-step",
+            step: Some(2549),
+            source: SlaveError::Numerical {
+                step: 2549,
+                message: "fluid unstable at step 2550, level fine".into(),
+            },
+        };
+        assert_eq!(
+            err.to_string(),
+            "fluid failed during do-step at step 2549: fluid unstable at step 2550, level fine"
+        );
+    }
+
+    #[test]
     fn a_solid_with_another_substep_count_is_refused_at_set_up() {
         let spec = spec();
         let mut m = direct(&spec, Some(4));

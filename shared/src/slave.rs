@@ -198,8 +198,10 @@ pub enum SlaveError {
         /// The version the peer announced.
         got: u32,
     },
-    /// The model failed during a step.
-    #[error("step {step}: {message}")]
+    /// The model failed during a step. The message leaves the step out: the coordinator's
+    /// error names it once ("fluid failed during do-step at step N: …"), where it had been
+    /// written three times, once per layer the error passed.
+    #[error("{message}")]
     Numerical {
         /// The fluid step that failed.
         step: u64,
