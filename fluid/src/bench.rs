@@ -90,7 +90,7 @@ pub struct CaseResult {
     pub mlups_max: f64,
     /// Bytes moved per node update by this scheme.
     pub bytes_per_cell_update: usize,
-    /// MLUPS / (bandwidth / (38 × bytes per population)).
+    /// MLUPS / (bandwidth / `bytes_per_cell_update`).
     pub roofline_fraction: f64,
     /// This case's median MLUPS over the periodic box's median of the same precision (`None`
     /// when `--only` left the periodic box out).
@@ -314,7 +314,8 @@ fn sweep_case<T: Stored>(n: usize, steps: u64) -> Case {
     // One kernel step, so the sweep reads the odd step's layout (the harder one) as well.
     lvl.stream_collide();
     let mut result = result::<T>("field_sweep", dims, None, steps);
-    result.bytes_per_cell_update = 19 * T::BYTES;
+    // Each population read once, none written.
+    result.bytes_per_cell_update = crate::lattice::Q * T::BYTES;
     Case {
         result,
         timed: Box::new(FieldSweep(lvl)),
@@ -534,9 +535,10 @@ mod tests {
             if c.precision == "f32" {
                 assert_eq!(c.speedup_over_f32, Some(1.0));
             }
-            let per_population = if c.case == "field_sweep" { 19 } else { 38 };
+            // Populations moved per node: read only in the sweep, read and written elsewhere.
+            let moved = if c.case == "field_sweep" { 19 } else { 38 };
             if c.precision.starts_with("f16") {
-                assert_eq!(c.bytes_per_cell_update, 2 * per_population);
+                assert_eq!(c.bytes_per_cell_update, 2 * moved);
             }
         }
         let two = &r.cases[12];

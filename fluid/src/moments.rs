@@ -115,10 +115,8 @@ impl RowSource {
         sums(&g)
     }
 
-    /// (δρ, j) of nodes x0 .. x0 + LANES, all within 1 ..= nx − 2. The directions are taken
-    /// in order and each is added to the sums it belongs to straight away, which is the order
-    /// of [`sums`] (so the bits are the same) and keeps just the four sums in registers.
-    /// `HW`: as [`Stored::load`].
+    /// (δρ, j) of nodes x0 .. x0 + LANES, all within 1 ..= nx − 2: each lane is [`sums`] of
+    /// its node, so the bits are those of [`Self::node`]. `HW`: as [`Stored::load`].
     #[inline(always)]
     fn chunk<T: Stored, const HW: bool>(&self, raw: &[T], x0: usize) -> [Chunk; 4] {
         let g: [Chunk; 19] = std::array::from_fn(|i| {
@@ -129,13 +127,10 @@ impl RowSource {
         });
         let mut out = [[0.0; LANES]; 4];
         for l in 0..LANES {
-            let g: [f64; 19] = std::array::from_fn(|i| g[i][l]);
-            out[0][l] = g.iter().sum();
-            (out[1][l], out[2][l], out[3][l]) = (
-                g[1] - g[2] + g[7] - g[8] + g[9] - g[10] + g[11] - g[12] + g[13] - g[14],
-                g[3] - g[4] + g[7] - g[8] - g[9] + g[10] + g[15] - g[16] + g[17] - g[18],
-                g[5] - g[6] + g[11] - g[12] - g[13] + g[14] + g[15] - g[16] - g[17] + g[18],
-            );
+            let node = sums(&std::array::from_fn(|i| g[i][l]));
+            for (o, v) in out.iter_mut().zip(node) {
+                o[l] = v;
+            }
         }
         out
     }

@@ -1,25 +1,14 @@
 //! Contracts: one rayon thread ≡ two threads, and a run resumed from a checkpoint ≡ the
 //! uninterrupted run, bit for bit (a moving plate with refills, on two grid levels).
 
-use fluid::solver::{LevelConfig, SurfaceSolver};
+use crate::common::solver_in_stream;
+use fluid::solver::SurfaceSolver;
 use fluid::surface::mesh;
 
 fn build() -> (SurfaceSolver<f32>, Vec<[f64; 3]>) {
     let (verts, tris) = mesh::rectangle([20.3, 9.1, 12.2], [8.0, 0.0, 0.0], [0.0, 6.0, 0.0], 4, 3);
     let n = verts.len();
-    let mut s = SurfaceSolver::<f32>::with_config(
-        &LevelConfig {
-            dims: [32, 24, 24],
-            viscosity: 0.02,
-            force: [0.0; 3],
-            free_stream: [0.01, 0.0, 0.0],
-            origin: [8.5, 8.5, 8.5],
-            memory_limit: None,
-        },
-        tris,
-        n,
-    )
-    .unwrap();
+    let mut s = solver_in_stream::<f32>([32, 24, 24], [8.5; 3], 0.02, [0.01, 0.0, 0.0], tris, n);
     s.add_coarse_level([28, 24, 24], [8, 8, 8], [0.01, 0.0, 0.0], None)
         .unwrap();
     (s, verts)

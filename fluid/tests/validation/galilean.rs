@@ -2,7 +2,7 @@
 //! fluid and the same plate held fixed in a uniform stream +U x̂ feel the same mean drag within
 //! 1 %. The moving case exercises the refill of nodes the plate sweeps over every step.
 
-use fluid::solver::{LevelConfig, SurfaceSolver};
+use crate::common::solver_in_stream;
 use fluid::surface::mesh;
 use shared::spec::{MomentumExchange, Refill};
 
@@ -20,19 +20,7 @@ fn mean_drag_with(moving: bool, schemes: Option<(Refill, MomentumExchange, u32)>
         mesh::rectangle([40.37, 8.13, 7.91], [0.0, 8.0, 0.0], [0.0, 0.0, 8.0], 4, 4);
     let n = verts0.len();
     let stream = if moving { [0.0; 3] } else { [U, 0.0, 0.0] };
-    let mut s = SurfaceSolver::<f64>::with_config(
-        &LevelConfig {
-            dims,
-            viscosity: 0.02,
-            force: [0.0; 3],
-            free_stream: stream,
-            origin: [0.0; 3],
-            memory_limit: None,
-        },
-        tris,
-        n,
-    )
-    .unwrap();
+    let mut s = solver_in_stream::<f64>(dims, [0.0; 3], 0.02, stream, tris, n);
     if let Some((r, e, ramp)) = schemes {
         s.set_boundary_schemes(r, e, ramp);
     }

@@ -3,8 +3,8 @@
 //! 1e-10 (relative, f64) over 10⁴ fine steps; the drag on a sphere inside the fine box agrees
 //! with a run where the whole box is fine.
 
+use crate::common::solver_in_stream;
 use fluid::refinement::TwoLevel;
-use fluid::solver::{LevelConfig, SurfaceSolver};
 use fluid::surface::mesh;
 use std::f64::consts::PI;
 
@@ -123,19 +123,7 @@ fn sphere_drag(two_level: bool, steps: usize) -> f64 {
     } else {
         ([64, 32, 32], [0.5, 0.5, 0.5])
     };
-    let mut s = SurfaceSolver::<f64>::with_config(
-        &LevelConfig {
-            dims,
-            viscosity: nu,
-            force: [0.0; 3],
-            free_stream: [u, 0.0, 0.0],
-            origin,
-            memory_limit: None,
-        },
-        tris,
-        n,
-    )
-    .unwrap();
+    let mut s = solver_in_stream::<f64>(dims, origin, nu, [u, 0.0, 0.0], tris, n);
     if two_level {
         s.add_coarse_level([32, 16, 16], [16, 8, 8], [u, 0.0, 0.0], None)
             .unwrap();

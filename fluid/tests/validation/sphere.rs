@@ -16,7 +16,7 @@
 //! The D = 12 cases are `#[ignore]`d (a few minutes each on 2 cores):
 //! `cargo test -p fluid --release --test validation sphere_full -- --ignored --nocapture`.
 
-use fluid::solver::{LevelConfig, SurfaceSolver};
+use crate::common::solver_in_stream;
 use fluid::surface::mesh;
 use std::f64::consts::PI;
 
@@ -77,19 +77,7 @@ fn sphere_cd_in<T: fluid::real::Stored>(
     let (verts, tris) = mesh::sphere(centre, d / 2.0, 4);
     let n = verts.len();
     let origin = offset.map(|o| o as f64 + 0.5);
-    let mut s = SurfaceSolver::<T>::with_config(
-        &LevelConfig {
-            dims: fine,
-            viscosity: nu,
-            force: [0.0; 3],
-            free_stream: [u, 0.0, 0.0],
-            origin,
-            memory_limit: None,
-        },
-        tris,
-        n,
-    )
-    .unwrap();
+    let mut s = solver_in_stream::<T>(fine, origin, nu, [u, 0.0, 0.0], tris, n);
     s.add_coarse_level(coarse, offset, [u, 0.0, 0.0], None)
         .unwrap();
     let vel = vec![[0.0; 3]; n];
