@@ -134,6 +134,17 @@ impl FluidSolver {
         both!(self, s => s.step(positions, velocities))
     }
 
+    /// Switches the per-stage wall clock on (from zero) or off
+    /// ([`SurfaceSolver::set_stage_clock`]).
+    pub fn set_stage_clock(&mut self, on: bool) {
+        both!(self, s => s.set_stage_clock(on))
+    }
+
+    /// Seconds per stage since the clock was switched on, in step order.
+    pub fn stage_seconds(&self) -> Vec<(crate::profile::Stage, f64)> {
+        both!(self, s => s.stage_seconds())
+    }
+
     /// Changes the frame of reference by `dv` on every level ([`SurfaceSolver::shift_frame`]).
     pub fn shift_frame(&mut self, dv: [f64; 3]) -> Result<(), FluidError> {
         both!(self, s => s.shift_frame(dv))

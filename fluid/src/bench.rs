@@ -102,6 +102,22 @@ pub struct CaseResult {
     /// exceed 1: the bandwidth probe's arrays are larger on purpose, so the denominator stays
     /// the DRAM figure.
     pub working_set_bytes: u64,
+    /// Two-level cases: where the timed steps' wall time went, stage by stage
+    /// ([`crate::profile::Stage`], then the slave's per-step sweeps); the shares leave out
+    /// only the code between stages.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub stages: Vec<StageShare>,
+}
+
+/// One stage's part of a case's timed steps.
+#[derive(Debug, Clone, Serialize)]
+pub struct StageShare {
+    /// The stage ([`crate::profile::Stage::name`], or `slave sweeps`).
+    pub stage: String,
+    /// Milliseconds per (fine) step, median-free: the mean over every timed step.
+    pub ms_per_step: f64,
+    /// Fraction of the timed wall time.
+    pub share: f64,
 }
 
 /// The whole `fluid bench` report.
@@ -131,6 +147,14 @@ pub struct BenchReport {
 trait Timed {
     /// Runs `steps` steps and returns the seconds they took.
     fn run(&mut self, steps: u64) -> f64;
+
+    /// Starts booking time per stage (after the warm-up), where the case has stages.
+    fn start_stage_clock(&mut self) {}
+
+    /// Seconds booked per stage since [`Timed::start_stage_clock`] (none: no breakdown).
+    fn stage_seconds(&self) -> Vec<(String, f64)> {
+        Vec::new()
+    }
 }
 
 struct PeriodicBox<T: Stored>(Level<T>);
@@ -206,6 +230,8 @@ struct TwoLevelPlate {
     solver: FluidSolver,
     plunge: Plunge,
     output_interval: u64,
+    /// Seconds in the slave's sweeps (far-field velocity, field moments) while the clock runs.
+    sweeps: Option<f64>,
 }
 
 impl Timed for TwoLevelPlate {
@@ -217,12 +243,32 @@ impl Timed for TwoLevelPlate {
             self.solver
                 .step(&p.pos, &p.vel)
                 .expect("bench run stays stable");
+            let sweep = Instant::now();
             std::hint::black_box(self.solver.far_field_velocity());
             if self.solver.steps().is_multiple_of(self.output_interval) {
                 std::hint::black_box(self.solver.field_moments());
             }
+            if let Some(s) = &mut self.sweeps {
+                *s += sweep.elapsed().as_secs_f64();
+            }
         }
         t.elapsed().as_secs_f64()
+    }
+
+    fn start_stage_clock(&mut self) {
+        self.solver.set_stage_clock(true);
+        self.sweeps = Some(0.0);
+    }
+
+    fn stage_seconds(&self) -> Vec<(String, f64)> {
+        let mut v: Vec<(String, f64)> = self
+            .solver
+            .stage_seconds()
+            .into_iter()
+            .map(|(s, t)| (s.name().to_string(), t))
+            .collect();
+        v.push(("slave sweeps".to_string(), self.sweeps.unwrap_or(0.0)));
+        v
     }
 }
 
@@ -293,6 +339,7 @@ fn result<T: Stored>(
         ratio_to_periodic_box: None,
         speedup_over_f32: None,
         working_set_bytes: bytes as u64,
+        stages: Vec::new(),
     }
 }
 
@@ -375,6 +422,7 @@ fn two_level_case<T: Stored>(name: &str, overrides: &[&str], steps: u64) -> Case
             solver,
             plunge,
             output_interval: spec.run.output_interval,
+            sweeps: None,
         }),
         seconds: Vec::new(),
     }
@@ -451,6 +499,7 @@ pub fn run(quick: bool, reps: usize, only: Option<&str>) -> BenchReport {
         .collect();
     for c in cases.iter_mut() {
         c.timed.run(2);
+        c.timed.start_stage_clock();
     }
     for _ in 0..reps {
         for c in cases.iter_mut() {
@@ -474,6 +523,20 @@ pub fn run(quick: bool, reps: usize, only: Option<&str>) -> BenchReport {
             r.mlups_min = m[0];
             r.mlups_max = m[m.len() - 1];
             r.roofline_fraction = roofline_fraction(r.mlups, bandwidth, r.bytes_per_cell_update);
+            let (wall, steps) = (
+                c.seconds.iter().sum::<f64>(),
+                (reps as u64 * r.steps) as f64,
+            );
+            r.stages = c
+                .timed
+                .stage_seconds()
+                .into_iter()
+                .map(|(stage, t)| StageShare {
+                    stage,
+                    ms_per_step: 1e3 * t / steps,
+                    share: t / wall,
+                })
+                .collect();
             r
         })
         .collect();
@@ -543,6 +606,14 @@ mod tests {
         }
         let two = &r.cases[12];
         assert_eq!(two.coarse_cells, Some([40, 20, 24]));
+        // The two-level breakdown names every stage, books time to the kernels, and its
+        // shares (stages timed inside the steps' wall time) add up to at most the whole.
+        assert_eq!(two.stages.len(), crate::profile::Stage::ALL.len() + 1);
+        let share = |name: &str| two.stages.iter().find(|s| s.stage == name).unwrap().share;
+        assert!(share("2.4 fine kernel") > 0.0 && share("R2 coarse kernel") > 0.0);
+        let total: f64 = two.stages.iter().map(|s| s.share).sum();
+        assert!(total > 0.5 && total <= 1.0, "{:?}", two.stages);
+        assert!(r.cases[0].stages.is_empty());
         assert_eq!(
             two.updates_per_step,
             (32 * 16 * 20) as f64 + (40 * 20 * 24) as f64 / 2.0

@@ -186,6 +186,21 @@ pub fn bench(json: bool, quick: bool, threads: usize, reps: usize, only: Option<
                 c.ratio_to_periodic_box
                     .map_or("–".to_string(), |r| format!("{r:.2}"))
             );
+            if !c.stages.is_empty() {
+                let parts: Vec<String> = c
+                    .stages
+                    .iter()
+                    .map(|s| {
+                        format!(
+                            "{} {:.2} ({:.0} %)",
+                            s.stage,
+                            s.ms_per_step,
+                            100.0 * s.share
+                        )
+                    })
+                    .collect();
+                println!("    ms per step: {}", parts.join(", "));
+            }
         }
     }
     Exit::Done

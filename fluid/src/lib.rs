@@ -49,6 +49,7 @@ pub mod level;
 pub mod moments;
 pub mod nodes;
 pub mod output;
+pub mod profile;
 pub mod real;
 pub mod refinement;
 pub mod run;

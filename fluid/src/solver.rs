@@ -5,6 +5,7 @@ use crate::boundary::{bounce_back, refill_swept_nodes, BounceScratch, RefillInpu
 use crate::error::FluidError;
 use crate::level::Level;
 use crate::moments::Region;
+use crate::profile::{Stage, StageClock};
 use crate::real::Stored;
 use crate::refinement::{CoarseState, Refinement};
 use crate::safety;
@@ -39,6 +40,8 @@ pub struct SurfaceSolver<T: Stored> {
     origin: [f64; 3],
     /// Steps between NaN/Mach scans (0: never).
     check_every: u64,
+    /// Time per stage of 2.1–2.7, when switched on ([`SurfaceSolver::set_stage_clock`]).
+    clock: StageClock,
     crossings: Vec<Crossing>,
     /// The crossings of the step before, to count the links that appeared and vanished.
     old_crossings: Vec<Crossing>,
@@ -127,6 +130,7 @@ impl<T: Stored> SurfaceSolver<T> {
             nodes,
             origin,
             check_every: 50,
+            clock: StageClock::default(),
             crossings: Vec::new(),
             old_crossings: Vec::new(),
             link_changes: (0, 0),
@@ -193,6 +197,29 @@ impl<T: Stored> SurfaceSolver<T> {
     /// The coarse level and coupling, if any.
     pub fn refinement(&self) -> Option<&Refinement<T>> {
         self.refinement.as_ref()
+    }
+
+    /// Switches the stage clocks (this solver's and the refinement's) on, from zero, or off.
+    pub fn set_stage_clock(&mut self, on: bool) {
+        self.clock.set_on(on);
+        if let Some(r) = &mut self.refinement {
+            r.clock_mut().set_on(on);
+        }
+    }
+
+    /// Seconds per stage since the clocks were switched on, in step order (stages this grid
+    /// does not have at 0).
+    pub fn stage_seconds(&self) -> Vec<(Stage, f64)> {
+        Stage::ALL
+            .iter()
+            .map(|&s| {
+                let r = self
+                    .refinement
+                    .as_ref()
+                    .map_or(0.0, |r| r.clock().seconds(s));
+                (s, self.clock.seconds(s) + r)
+            })
+            .collect()
     }
 
     /// Sets how often (in steps) the flow is scanned for NaN and Mach > 0.3; 0 disables.
@@ -263,6 +290,7 @@ impl<T: Stored> SurfaceSolver<T> {
         positions: &[[f64; 3]],
         velocities: &[[f64; 3]],
     ) -> Result<&[[f64; 3]], FluidError> {
+        self.clock.restart();
         if positions.len() != self.nodes || velocities.len() != self.nodes {
             return Err(FluidError::input(
                 "surface state",
@@ -318,6 +346,7 @@ impl<T: Stored> SurfaceSolver<T> {
                 *a = a.saturating_add(1);
             }
         }
+        self.clock.lap(Stage::Links);
         // 2.2 Nodes that changed side since the last step get the new side's fluid.
         self.last_refilled = match &self.previous {
             Some(old) => refill_swept_nodes(
@@ -343,17 +372,20 @@ impl<T: Stored> SurfaceSolver<T> {
                 refill_force[a] += f[a];
             }
         }
+        self.clock.lap(Stage::Refill);
         // 2.3 With two levels the coarse level steps every other fine step and the interface
         //     is exchanged around the fine kernel (here and at 2.6).
         if let Some(r) = &mut self.refinement {
             r.before_fine(&self.level);
         }
+        self.clock.restart();
         // 2.4 Collide and stream every node (periodic halo inside; with two levels the ghosts
         //     stream without colliding every second fine step).
         match &self.refinement {
             Some(r) => r.stream_collide_fine(&mut self.level),
             None => self.level.stream_collide(),
         }
+        self.clock.lap(Stage::FineKernel);
         // 2.5 Bounce-back on cut links, momentum exchange to the surface nodes.
         let old: &[Crossing] = if self.link_changes.0 > 0 {
             &self.old_crossings
@@ -372,10 +404,12 @@ impl<T: Stored> SurfaceSolver<T> {
             &self.weights,
         );
         self.force_parts = [refill_force, fresh];
+        self.clock.lap(Stage::BounceBack);
         // 2.6 The interface after the fine kernel.
         if let Some(r) = &mut self.refinement {
             r.after_fine(&mut self.level);
         }
+        self.clock.restart();
         match &mut self.previous {
             Some(p) => p.copy_from_slice(&self.local),
             None => self.previous = Some(self.local.clone()),
@@ -388,6 +422,7 @@ impl<T: Stored> SurfaceSolver<T> {
                 safety::check_flow(r.coarse(), "coarse", Region::Outside(r.interior_box()))?;
             }
         }
+        self.clock.lap(Stage::Check);
         Ok(&self.forces)
     }
 

@@ -53,6 +53,7 @@ use crate::error::FluidError;
 use crate::lattice::{C, Q};
 use crate::level::Level;
 use crate::nodes::{NodeSet, Slots};
+use crate::profile::{Stage, StageClock};
 use crate::real::Stored;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -128,6 +129,8 @@ pub struct Refinement<T: Stored> {
     coarse_relax: Relaxation<f64>,
     coalesce: Relaxation<f64>,
     regularize: Relaxation<f64>,
+    /// Time per stage, when switched on ([`Refinement::clock_mut`]).
+    clock: StageClock,
 }
 
 /// Fine cell of sub-cell `k` (bit a: +side along a) of coarse cell `c`.
@@ -275,7 +278,18 @@ impl<T: Stored> Refinement<T> {
                 bulk: 1.0,
                 force: [0.0; 3],
             },
+            clock: StageClock::default(),
         }
+    }
+
+    /// Time per stage (R1–R6) of the calls since it was switched on.
+    pub fn clock(&self) -> &StageClock {
+        &self.clock
+    }
+
+    /// The stage clock, to switch it on or off.
+    pub fn clock_mut(&mut self) -> &mut StageClock {
+        &mut self.clock
     }
 
     /// The coarse level.
@@ -339,6 +353,7 @@ impl<T: Stored> Refinement<T> {
 
     /// Work before the fine level's kernel; the fine level's step count says which half.
     pub fn before_fine(&mut self, fine: &Level<T>) {
+        self.clock.restart();
         if fine.steps().is_multiple_of(2) {
             // 1. explode (from the pre-collision coarse state): once per cell of the stencil.
             let (coarse, explode, crelax) = (&self.coarse, &self.explode, &self.coarse_relax);
@@ -400,8 +415,10 @@ impl<T: Stored> Refinement<T> {
                         }
                     }
                 });
+            self.clock.lap(Stage::Explode);
             // 2. coarse stream-collide.
             self.coarse.stream_collide();
+            self.clock.lap(Stage::CoarseKernel);
         }
     }
 
@@ -421,12 +438,16 @@ impl<T: Stored> Refinement<T> {
     /// pair stage 3 and the first half of stage 6's flux (eq. 62), after the second stages 5
     /// and 6.
     pub fn after_fine(&mut self, fine: &mut Level<T>) {
+        self.clock.restart();
         if fine.steps().is_multiple_of(2) {
             self.coalesce(fine);
+            self.clock.lap(Stage::Coalesce);
             self.restrict(fine);
+            self.clock.lap(Stage::Restrict);
         } else {
             // 3. the ghosts' post-collision populations are the exploded ones.
             fine.scatter_all(&self.ghosts, Slots::Post, &self.exploded_ghosts, |v| v);
+            self.clock.lap(Stage::GhostPost);
             // The first half of stage 6's flux (eq. 62).
             let sources = &self.restrict_sources;
             self.first_flux
@@ -434,6 +455,7 @@ impl<T: Stored> Refinement<T> {
                 .with_min_len(CELLS_PER_TASK)
                 .enumerate()
                 .for_each(|(m, out)| *out = flux(&fine_mean(fine, sources, m)));
+            self.clock.lap(Stage::FirstFlux);
         }
     }
 
