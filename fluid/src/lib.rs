@@ -42,6 +42,8 @@ pub mod cli;
 pub mod collision;
 pub mod error;
 pub mod field;
+#[cfg(feature = "gpu")]
+pub mod gpu;
 pub mod halo;
 pub mod kernel;
 pub mod lattice;

@@ -6,6 +6,8 @@ mod cli;
 mod common;
 mod contracts;
 mod galilean;
+#[cfg(feature = "gpu")]
+mod gpu;
 mod kernels;
 mod refinement;
 mod sphere;

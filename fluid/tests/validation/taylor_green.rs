@@ -14,6 +14,41 @@ pub fn fitted_viscosity<T: fluid::real::Stored>(tau: f64) -> f64 {
 
 /// [`fitted_viscosity`] at amplitude `u0`.
 pub fn fitted_viscosity_at<T: fluid::real::Stored>(tau: f64, u0: f64) -> f64 {
+    let (mut lvl, decay) = taylor_green_start::<T>(tau, u0);
+    let mut samples = Vec::new();
+    for s in 0..=decay.steps {
+        if decay.sampled(s) {
+            samples.push((s as f64, kinetic_energy(&lvl)));
+        }
+        lvl.stream_collide();
+    }
+    decay.fitted_viscosity(&samples)
+}
+
+/// The sampling of one decay run: `steps` steps, the energy every `every` steps from a fifth
+/// of the way on.
+pub struct Decay {
+    pub k: f64,
+    pub steps: usize,
+    pub every: usize,
+}
+
+impl Decay {
+    pub fn sampled(&self, s: usize) -> bool {
+        s % self.every == 0 && s >= self.steps / 5
+    }
+
+    /// ν from the slope of ln E against t: E ∝ exp(−2ν · 2k² t).
+    pub fn fitted_viscosity(&self, samples: &[(f64, f64)]) -> f64 {
+        let ts: Vec<f64> = samples.iter().map(|s| s.0).collect();
+        let le: Vec<f64> = samples.iter().map(|s| s.1.ln()).collect();
+        -slope(&ts, &le) / (2.0 * 2.0 * self.k * self.k)
+    }
+}
+
+/// The 64² vortex at τ and amplitude `u0`, at equilibrium with its pressure, and the decay
+/// run's sampling (until the amplitude has fallen to about e^-0.5).
+pub fn taylor_green_start<T: fluid::real::Stored>(tau: f64, u0: f64) -> (Level<T>, Decay) {
     let n = 64usize;
     let nu = (tau - 0.5) / 3.0;
     let k = 2.0 * PI / n as f64;
@@ -30,20 +65,15 @@ pub fn fitted_viscosity_at<T: fluid::real::Stored>(tau: f64, u0: f64) -> f64 {
             ],
         )
     });
-    // Run until the amplitude has fallen to about e^-0.5.
     let steps = (0.5 / (nu * 2.0 * k * k)) as usize;
     let every = (steps / 40).max(1);
-    let (mut ts, mut le) = (Vec::new(), Vec::new());
-    for s in 0..=steps {
-        if s % every == 0 && s >= steps / 5 {
-            let (_, u) = lvl.macroscopic();
-            let e: f64 = u.iter().map(|v| v[0] * v[0] + v[1] * v[1]).sum();
-            ts.push(s as f64);
-            le.push(e.ln());
-        }
-        lvl.stream_collide();
-    }
-    -slope(&ts, &le) / (2.0 * 2.0 * k * k)
+    (lvl, Decay { k, steps, every })
+}
+
+/// Σ u² over the nodes (twice the kinetic energy at ρ ≈ 1).
+pub fn kinetic_energy<T: fluid::real::Stored>(lvl: &Level<T>) -> f64 {
+    let (_, u) = lvl.macroscopic();
+    u.iter().map(|v| v[0] * v[0] + v[1] * v[1]).sum()
 }
 
 #[test]

@@ -1,0 +1,91 @@
+//! The WGSL sources: the copy probe, and the stream–collide kernel generated from the velocity
+//! set of [`crate::lattice`] so that the GPU cannot disagree with the CPU on a direction.
+//!
+//! The generated kernel is flat: 19 loads, the collision of eqs. 6–7 (`collide.wgsl`, the
+//! same arithmetic as [`crate::collision::collide`]), 19 stores, one node per thread, no
+//! loops or arrays indexed at run time, so every population lives in a register.
+
+use crate::lattice::{opposite, C, Q};
+use std::fmt::Write;
+
+/// Copies `src` into `dst`, one vec4 per thread.
+pub const COPY: &str = r#"
+@group(0) @binding(0) var<storage, read> src: array<vec4<f32>>;
+@group(0) @binding(1) var<storage, read_write> dst: array<vec4<f32>>;
+
+@compute @workgroup_size(128)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
+        @builtin(num_workgroups) nwg: vec3<u32>) {
+    let i = (wid.y * nwg.x + wid.x) * 128u + lid;
+    if (i < arrayLength(&src)) {
+        dst[i] = src[i];
+    }
+}
+"#;
+
+/// The AA stream–collide kernel (crate::kernel::aa's two parities) for a periodic box: the
+/// pipeline constant `ODD` picks the parity. An even step reads f_i at x from array i and
+/// writes f_i* back at x into array ī; an odd step reads f_i at x from array ī at x − c_i and
+/// writes f_i* into array i at x + c_i. Each thread owns the locations it reads, so there is
+/// no race and no second copy.
+pub fn stream_collide() -> String {
+    let mut s = String::new();
+    for q in 0..Q {
+        writeln!(
+            s,
+            "@group(0) @binding({q}) var<storage, read_write> f{q}: array<f32>;"
+        )
+        .unwrap();
+    }
+    writeln!(s, "@group(0) @binding({Q}) var<uniform> p: Params;").unwrap();
+    s.push_str(include_str!("collide.wgsl"));
+    s.push_str(
+        r#"
+override ODD: bool = false;
+
+@compute @workgroup_size(128)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32,
+        @builtin(num_workgroups) nwg: vec3<u32>) {
+    let cell = (wid.y * nwg.x + wid.x) * 128u + lid;
+    if (cell >= p.n) {
+        return;
+    }
+    let nx = p.nx;
+    let ny = p.ny;
+    let nz = p.nz;
+    let x1 = cell % nx;
+    let y1 = (cell / nx) % ny;
+    let z1 = cell / (nx * ny);
+    // The periodic neighbours' coordinates: 0 is x − 1, 1 is x, 2 is x + 1.
+    let x0 = select(x1 - 1u, nx - 1u, x1 == 0u);
+    let x2 = select(x1 + 1u, 0u, x1 + 1u == nx);
+    let y0 = select(y1 - 1u, ny - 1u, y1 == 0u);
+    let y2 = select(y1 + 1u, 0u, y1 + 1u == ny);
+    let z0 = select(z1 - 1u, nz - 1u, z1 == 0u);
+    let z2 = select(z1 + 1u, 0u, z1 + 1u == nz);
+    var g: array<f32, 19>;
+    if (ODD) {
+"#,
+    );
+    // The node index at offset d from x.
+    let at = |d: [i32; 3]| format!("x{} + nx * (y{} + ny * z{})", d[0] + 1, d[1] + 1, d[2] + 1);
+    let neg = |c: [i32; 3]| c.map(|v| -v);
+    for q in 0..Q {
+        let o = opposite(q);
+        writeln!(s, "        g[{q}] = f{o}[{}];", at(neg(C[q]))).unwrap();
+    }
+    s.push_str("    } else {\n");
+    for q in 0..Q {
+        writeln!(s, "        g[{q}] = f{q}[cell];").unwrap();
+    }
+    s.push_str("    }\n    let h = collide(g);\n    if (ODD) {\n");
+    for q in 0..Q {
+        writeln!(s, "        f{q}[{}] = h[{q}];", at(C[q])).unwrap();
+    }
+    s.push_str("    } else {\n");
+    for q in 0..Q {
+        writeln!(s, "        f{}[cell] = h[{q}];", opposite(q)).unwrap();
+    }
+    s.push_str("    }\n}\n");
+    s
+}

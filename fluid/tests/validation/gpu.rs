@@ -1,0 +1,168 @@
+//! The GPU backend against the CPU (issue 13): the bulk kernel on a perturbed periodic box
+//! against the slow f64 reference kernel and the CPU's f32 kernel, mass conservation, and
+//! the Taylor–Green decay's viscosity. Tolerances are the issue's: 1e-5 relative in the
+//! populations after 100 steps (f32 rounding over 100 steps is ~1e-6), mass to 1e-6, ν to 1 %.
+//!
+//! Without an adapter these tests say so and pass, except under `CI=true`, where they fail:
+//! CI installs the CPU Vulkan driver (lavapipe), so a missing adapter there is a broken set-up.
+
+use crate::taylor_green::{kinetic_energy, taylor_green_start};
+use fluid::gpu::{Gpu, GpuLevel};
+use fluid::kernel::reference::ReferenceLattice;
+use fluid::lattice::{Q, W};
+use fluid::level::Level;
+
+/// The device, or `None` (with a note) where there is none and this is not CI.
+fn device() -> Option<Gpu> {
+    match Gpu::new() {
+        Ok(g) => {
+            println!("GPU: {}", g.name());
+            Some(g)
+        }
+        Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => {
+            panic!("CI=true but no GPU adapter: {e}")
+        }
+        Err(e) => {
+            eprintln!("skipping the GPU test: {e}");
+            None
+        }
+    }
+}
+
+/// A 32³ box at rest plus random perturbations of every population (xorshift, fixed seed),
+/// of size 1e-3, and a small body force so the force terms are exercised too.
+fn perturbed_box() -> Level<f32> {
+    let dims = [32, 32, 32];
+    let mut level = Level::<f32>::new(dims, 0.04, [2e-6, -1e-6, 5e-7]);
+    level.init_equilibrium(|_| (0.0, [0.0; 3]));
+    let mut s = 0x2545_F491u32;
+    let mut next = move || {
+        s ^= s << 13;
+        s ^= s >> 17;
+        s ^= s << 5;
+        f64::from(s) / f64::from(u32::MAX) - 0.5
+    };
+    for z in 0..32 {
+        for y in 0..32 {
+            for x in 0..32 {
+                let idx = level.incoming_indices([x, y, z]);
+                for (i, &at) in idx.iter().enumerate() {
+                    level.set_value(at, 2e-3 * W[i] * 18.0 * next());
+                }
+            }
+        }
+    }
+    level
+}
+
+/// Largest |f_a − f_b| / f_b over every population of every node (f = g + a_i).
+fn worst_relative(a: &Level<f32>, full: impl Fn([i64; 3]) -> [f64; Q]) -> f64 {
+    let [nx, ny, nz] = a.dims().map(|d| d as i64);
+    let mut worst = 0.0f64;
+    for z in 0..nz {
+        for y in 0..ny {
+            for x in 0..nx {
+                let g = a.node_populations([x, y, z]);
+                let f = full([x, y, z]);
+                for i in 0..Q {
+                    worst = worst.max(((g[i] + W[i]) - f[i]).abs() / f[i].abs());
+                }
+            }
+        }
+    }
+    worst
+}
+
+#[test]
+fn gpu_kernel_matches_the_cpu_reference_on_a_perturbed_box() {
+    let Some(gpu) = device() else { return };
+    let start = perturbed_box();
+    let mut on_gpu = GpuLevel::from_level(&gpu, &start).unwrap();
+    // An odd and an even count, so both parities are read back.
+    on_gpu.stream_collide(99).unwrap();
+    let after_99 = on_gpu.to_level().unwrap();
+    on_gpu.stream_collide(1).unwrap();
+    let gpu_level = on_gpu.to_level().unwrap();
+    assert_eq!(gpu_level.steps(), 100);
+
+    let mut cpu = start.clone();
+    let mut reference = ReferenceLattice {
+        dims: start.dims(),
+        f: Vec::new(),
+        lambda: fluid::collision::lambda(start.viscosity()),
+        lambda_nu: -1.0,
+        force: start.force(),
+    };
+    for z in 0..32 {
+        for y in 0..32 {
+            for x in 0..32 {
+                let g = start.node_populations([x, y, z]);
+                reference.f.push(std::array::from_fn(|i| g[i] + W[i]));
+            }
+        }
+    }
+    let mut worst_99 = 0.0;
+    for s in 0..100 {
+        cpu.stream_collide();
+        reference.step();
+        if s == 98 {
+            worst_99 = worst_relative(&after_99, |x| reference.f[reference.node(x)]);
+        }
+    }
+    let vs_reference = worst_relative(&gpu_level, |x| reference.f[reference.node(x)]);
+    let vs_cpu_f32 = worst_relative(&gpu_level, |x| {
+        let g = cpu.node_populations(x);
+        std::array::from_fn(|i| g[i] + W[i])
+    });
+    println!(
+        "GPU vs f64 reference: {worst_99:.2e} after 99 steps, {vs_reference:.2e} after 100; \
+         vs CPU f32 kernel {vs_cpu_f32:.2e}"
+    );
+    assert!(worst_99 <= 1e-5, "after 99 steps: {worst_99:e}");
+    assert!(vs_reference <= 1e-5, "after 100 steps: {vs_reference:e}");
+    assert!(
+        vs_cpu_f32 <= 1e-5,
+        "against the CPU f32 kernel: {vs_cpu_f32:e}"
+    );
+}
+
+#[test]
+fn gpu_kernel_conserves_mass() {
+    let Some(gpu) = device() else { return };
+    let start = perturbed_box();
+    let m0 = start.total_mass();
+    let mut on_gpu = GpuLevel::from_level(&gpu, &start).unwrap();
+    on_gpu.stream_collide(1000).unwrap();
+    let m = on_gpu.to_level().unwrap().total_mass();
+    let drift = (m - m0).abs() / m0;
+    println!("GPU mass drift over 1000 steps: {drift:.2e}");
+    assert!(drift <= 1e-6, "{drift:e}");
+}
+
+#[test]
+fn gpu_taylor_green_viscosity_within_1_percent() {
+    let Some(gpu) = device() else { return };
+    for tau in [0.51, 0.6, 1.0] {
+        let nu = (tau - 0.5) / 3.0;
+        let (start, decay) = taylor_green_start::<f32>(tau, 0.01);
+        let mut on_gpu = GpuLevel::from_level(&gpu, &start).unwrap();
+        let mut samples = Vec::new();
+        let mut s = 0;
+        while s <= decay.steps {
+            if decay.sampled(s) {
+                samples.push((s as f64, kinetic_energy(&on_gpu.to_level().unwrap())));
+            }
+            // Straight to the next sample.
+            let next = (s / decay.every + 1) * decay.every;
+            on_gpu.stream_collide((next - s) as u64).unwrap();
+            s = next;
+        }
+        let fit = decay.fitted_viscosity(&samples);
+        let err = (fit - nu).abs() / nu;
+        println!(
+            "GPU TGV τ = {tau}: ν_fit = {fit:.6e}, ν = {nu:.6e}, error {:.3} %",
+            100.0 * err
+        );
+        assert!(err < 0.01, "τ = {tau}: relative error {err}");
+    }
+}
