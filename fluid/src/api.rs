@@ -66,6 +66,20 @@ impl FieldSnapshot {
     }
 }
 
+/// Why a spec with `fluid.backend = "gpu"` cannot run through [`FluidSolver`] in this build.
+fn gpu_refusal() -> &'static str {
+    if cfg!(feature = "gpu") {
+        "fluid.backend = \"gpu\": the GPU backend runs the bulk kernel of a periodic box \
+         (`fluid bench --backend gpu`) but not yet the moving surface (bounce-back, momentum \
+         exchange, refill) that `fluid run`, `fluid slave` and the coordinator need; use \
+         fluid.backend = \"cpu\""
+    } else {
+        "fluid.backend = \"gpu\": this fluid was built without the GPU backend; build it with \
+         `cargo build --release --features fluid/gpu` (and the GPU backend does not yet run \
+         the moving surface that `fluid run` and the coordinator need)"
+    }
+}
+
 macro_rules! both {
     ($self:expr, $s:ident => $e:expr) => {
         match $self {
@@ -89,6 +103,9 @@ impl FluidSolver {
         node_count: usize,
     ) -> Result<Self, FluidError> {
         let f = &spec.fluid;
+        if f.backend == shared::spec::Backend::Gpu {
+            return Err(FluidError::Unsupported(gpu_refusal().into()));
+        }
         let config = LevelConfig {
             dims: f.fine_cells,
             viscosity: f.viscosity / f.density(),

@@ -62,7 +62,23 @@ pub enum Command {
         /// Only these cases and precisions, comma-separated (e.g. `periodic_box,f32,f64`).
         #[arg(long)]
         only: Option<String>,
+        /// Where the fluid runs: the CPU cases above, or the GPU backend's copy probe and
+        /// periodic box (needs a build with `--features gpu`).
+        #[arg(long, value_enum, default_value_t = Backend::Cpu)]
+        backend: Backend,
+        /// Edge of the GPU backend's periodic box, nodes.
+        #[arg(long, default_value_t = 256)]
+        size: usize,
     },
+}
+
+/// `fluid bench --backend`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Backend {
+    /// The CPU kernels.
+    Cpu,
+    /// The wgpu backend.
+    Gpu,
 }
 
 /// Runs the command line; returns the process exit code.
@@ -85,7 +101,17 @@ pub fn main() -> i32 {
             threads,
             reps,
             only,
+            backend: Backend::Cpu,
+            ..
         } => bench(json, quick, threads, reps, only.as_deref()),
+        Command::Bench {
+            json,
+            quick,
+            reps,
+            size,
+            backend: Backend::Gpu,
+            ..
+        } => gpu_bench(json, if quick { size.min(32) } else { size }, reps),
     }
     .code()
 }
@@ -138,6 +164,72 @@ pub fn slave() -> Exit {
             e.exit()
         }
     }
+}
+
+/// `fluid bench --backend gpu`: the device's copy probe and its periodic box of `size`³
+/// nodes ([`crate::gpu::bench::run`]).
+#[cfg(feature = "gpu")]
+pub fn gpu_bench(json: bool, size: usize, reps: usize) -> Exit {
+    if size < 2 || reps == 0 {
+        eprintln!("fluid: --size must be >= 2 and --reps >= 1");
+        return Exit::BadInput;
+    }
+    let report = match crate::gpu::bench::run(size, reps, 1.0) {
+        Ok(r) => r,
+        Err(e) => {
+            eprintln!("fluid: {e}");
+            return Exit::Failed;
+        }
+    };
+    if json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&report).expect("report serialises")
+        );
+        return Exit::Done;
+    }
+    println!(
+        "device: {}{}",
+        report.device,
+        if report.cpu_driver {
+            " (a CPU driver: these figures say nothing about a GPU)"
+        } else {
+            ""
+        }
+    );
+    println!(
+        "copy bandwidth: {:.1} GB/s ({} MiB buffers)",
+        report.copy_bytes_per_s / 1e9,
+        report.copy_probe_bytes >> 20
+    );
+    for c in &report.cases {
+        println!(
+            "{:<13} {} {:?}: {:8.1} MLUPS ({:.1}–{:.1} over {} reps of {} steps), {} B/update, \
+             fraction of the copy bandwidth {:.2}",
+            c.case,
+            c.precision,
+            c.cells,
+            c.mlups,
+            c.mlups_min,
+            c.mlups_max,
+            report.reps,
+            c.steps,
+            c.bytes_per_cell_update,
+            c.roofline_fraction
+        );
+    }
+    println!("not on the GPU yet: {}", report.not_yet.join("; "));
+    Exit::Done
+}
+
+/// `fluid bench --backend gpu` in a build without the `gpu` feature: says how to get one.
+#[cfg(not(feature = "gpu"))]
+pub fn gpu_bench(_json: bool, _size: usize, _reps: usize) -> Exit {
+    eprintln!(
+        "fluid: --backend gpu: this fluid was built without the GPU backend; build it with \
+         `cargo build --release -p fluid --features gpu`"
+    );
+    Exit::BadInput
 }
 
 /// `fluid bench`: the bandwidth probe and the solver cases ([`crate::bench::run`]) on

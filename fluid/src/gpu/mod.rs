@@ -12,6 +12,7 @@
 //! Not yet on the GPU (the refusal in the spec says so): two levels, moving surfaces, 16-bit
 //! storage.
 
+pub mod bench;
 mod level;
 mod shader;
 
@@ -124,7 +125,9 @@ impl Gpu {
         };
         limit(
             bytes,
-            u64::from(self.limits.max_storage_buffer_binding_size).min(self.limits.max_buffer_size),
+            self.limits
+                .max_storage_buffer_binding_size
+                .min(self.limits.max_buffer_size),
             format!("{what}: one storage buffer of bytes"),
         )?;
         limit(

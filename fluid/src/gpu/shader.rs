@@ -70,17 +70,16 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     // The node index at offset d from x.
     let at = |d: [i32; 3]| format!("x{} + nx * (y{} + ny * z{})", d[0] + 1, d[1] + 1, d[2] + 1);
     let neg = |c: [i32; 3]| c.map(|v| -v);
-    for q in 0..Q {
-        let o = opposite(q);
-        writeln!(s, "        g[{q}] = f{o}[{}];", at(neg(C[q]))).unwrap();
+    for (q, &c) in C.iter().enumerate() {
+        writeln!(s, "        g[{q}] = f{}[{}];", opposite(q), at(neg(c))).unwrap();
     }
     s.push_str("    } else {\n");
     for q in 0..Q {
         writeln!(s, "        g[{q}] = f{q}[cell];").unwrap();
     }
     s.push_str("    }\n    let h = collide(g);\n    if (ODD) {\n");
-    for q in 0..Q {
-        writeln!(s, "        f{q}[{}] = h[{q}];", at(C[q])).unwrap();
+    for (q, &c) in C.iter().enumerate() {
+        writeln!(s, "        f{q}[{}] = h[{q}];", at(c)).unwrap();
     }
     s.push_str("    } else {\n");
     for q in 0..Q {

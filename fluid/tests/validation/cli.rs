@@ -104,6 +104,11 @@ fn bad_inputs_exit_2_naming_the_field() {
         ],
         "body force with two grid levels",
     );
+    // The GPU backend does not run moving surfaces yet (and may not be built in).
+    assert_bad(
+        &["--set", "fluid.backend=\"gpu\""],
+        "fluid.backend = \"gpu\"",
+    );
     // A missing spec file and an existing output folder.
     let o = Command::new(BIN)
         .args(["run", "--spec", "/nonexistent/s.toml", "--out", "/tmp/x"])

@@ -166,3 +166,37 @@ fn gpu_taylor_green_viscosity_within_1_percent() {
         assert!(err < 0.01, "τ = {tau}: relative error {err}");
     }
 }
+
+#[test]
+fn gpu_bench_reports_the_copy_bandwidth_and_the_box() {
+    if device().is_none() {
+        return;
+    }
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_fluid"))
+        .args([
+            "bench",
+            "--backend",
+            "gpu",
+            "--quick",
+            "--json",
+            "--reps",
+            "1",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["copy_bytes_per_s"].as_f64().unwrap() > 0.0, "{v}");
+    let case = &v["cases"][0];
+    assert_eq!(case["case"], "periodic_box");
+    assert_eq!(case["cells"], serde_json::json!([32, 32, 32]));
+    assert!(case["mlups"].as_f64().unwrap() > 0.0, "{v}");
+    assert_eq!(case["bytes_per_cell_update"], 152);
+    let fraction = case["roofline_fraction"].as_f64().unwrap();
+    let want =
+        case["mlups"].as_f64().unwrap() * 1e6 * 152.0 / v["copy_bytes_per_s"].as_f64().unwrap();
+    assert!(
+        (fraction - want).abs() <= 1e-9 * want,
+        "{fraction} vs {want}"
+    );
+}

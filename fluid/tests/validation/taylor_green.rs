@@ -35,7 +35,7 @@ pub struct Decay {
 
 impl Decay {
     pub fn sampled(&self, s: usize) -> bool {
-        s % self.every == 0 && s >= self.steps / 5
+        s.is_multiple_of(self.every) && s >= self.steps / 5
     }
 
     /// ν from the slope of ln E against t: E ∝ exp(−2ν · 2k² t).

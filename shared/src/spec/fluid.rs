@@ -42,6 +42,26 @@ impl Precision {
     }
 }
 
+/// Where the fluid runs (docs/method.md, "The GPU backend").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Backend {
+    /// The CPU kernels, the reference.
+    Cpu,
+    /// The wgpu backend (a build with the `gpu` feature): one periodic level in f32.
+    Gpu,
+}
+
+impl Backend {
+    /// The key's value as written in a spec.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Backend::Cpu => "cpu",
+            Backend::Gpu => "gpu",
+        }
+    }
+}
+
 /// How a node the moving surface sweeps over gets the populations of its new side
 /// (docs/method.md, "Refill of swept nodes").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -186,6 +206,8 @@ pub struct FluidSpec {
     pub body_force: [f64; 3],
     /// Population storage type.
     pub precision: Precision,
+    /// Where the fluid runs.
+    pub backend: Backend,
     /// Fluid steps between scans for NaN and Mach > 0.3 (0 disables).
     pub check_interval: u64,
     /// Refill of nodes the surface sweeps over.
@@ -214,6 +236,7 @@ impl Default for FluidSpec {
             free_stream: [0.0; 3],
             body_force: [0.0; 3],
             precision: Precision::F32,
+            backend: Backend::Cpu,
             check_interval: 50,
             refill: Refill::Extrapolation,
             momentum_exchange: MomentumExchange::Plain,
@@ -390,6 +413,23 @@ impl FluidSpec {
             return Err(SpecError::invalid(
                 "fluid.levels",
                 format!("must be 1 or 2, got {}", self.levels),
+            ));
+        }
+        if self.backend == Backend::Gpu && self.levels != 1 {
+            return Err(SpecError::invalid(
+                "fluid.backend",
+                "\"gpu\" runs a single level for now (the two-level interface is on the CPU \
+                 only): set fluid.levels = 1, or keep fluid.backend = \"cpu\""
+                    .to_string(),
+            ));
+        }
+        if self.backend == Backend::Gpu && self.precision != Precision::F32 {
+            return Err(SpecError::invalid(
+                "fluid.backend",
+                format!(
+                    "\"gpu\" stores f32 for now, got fluid.precision = \"{}\"",
+                    self.precision.as_str()
+                ),
             ));
         }
         for a in 0..3 {
@@ -616,6 +656,18 @@ mod tests {
             .contains("fine box must lie inside the coarse box"));
         assert!(err(&["fluid.fine_cells=[201, 100, 150]"]).contains("fluid.fine_cells[0]"));
         assert!(err(&["fluid.levels=3"]).contains("fluid.levels"));
+        let e = err(&["fluid.backend=\"gpu\""]);
+        assert!(
+            e.contains("fluid.backend") && e.contains("fluid.levels = 1"),
+            "{e}"
+        );
+        let e = err(&[
+            "fluid.backend=\"gpu\"",
+            "fluid.levels=1",
+            "fluid.precision=\"f64\"",
+        ]);
+        assert!(e.contains("fluid.backend") && e.contains("f64"), "{e}");
+        assert!(err(&["fluid.backend=\"tpu\""]).contains("backend"));
         assert!(err(&["fluid.standalone.position=[20.0, 150.0, 199.0]"])
             .contains("must stay inside the fine box"));
         assert!(err(&["fluid.free_stream=[0.2, 0.0, 0.0]"]).contains("Mach"));

@@ -17,7 +17,7 @@ mod swimmer;
 pub use actuation::{ActuationKind, ActuationSpec, LeadingEdge};
 pub use error::{check, SpecError};
 pub use fluid::{
-    FluidSpec, MomentumExchange, Precision, Refill, StandaloneBody, StandaloneMotion,
+    Backend, FluidSpec, MomentumExchange, Precision, Refill, StandaloneBody, StandaloneMotion,
     StandaloneSpec, MAX_GRID_REYNOLDS,
 };
 pub use overrides::{apply_overrides, parse_override};

@@ -1,0 +1,107 @@
+//! `fluid bench --backend gpu`: the device's copy bandwidth and the bulk kernel's MLUPS on a
+//! periodic box, measured in one run, and the roofline fraction MLUPS / (copy bandwidth /
+//! 152 B per node update), the figure FluidX3D's papers report (Lehmann et al., Computation
+//! 10(6) 92, 2022).
+
+use super::{Gpu, GpuError, GpuLevel};
+use crate::bench::bytes_per_update;
+use crate::level::Level;
+use serde::Serialize;
+
+/// One timed GPU case.
+#[derive(Debug, Clone, Serialize)]
+pub struct GpuCase {
+    /// What was run.
+    pub case: String,
+    /// Storage precision.
+    pub precision: String,
+    /// Node counts.
+    pub cells: [usize; 3],
+    /// Steps timed per repetition.
+    pub steps: u64,
+    /// Median MLUPS over the repetitions, and the range.
+    pub mlups: f64,
+    /// Slowest repetition.
+    pub mlups_min: f64,
+    /// Fastest repetition.
+    pub mlups_max: f64,
+    /// Bytes per node update (38 populations moved).
+    pub bytes_per_cell_update: usize,
+    /// MLUPS over copy bandwidth / bytes per update.
+    pub roofline_fraction: f64,
+}
+
+/// The GPU bench report.
+#[derive(Debug, Clone, Serialize)]
+pub struct GpuBenchReport {
+    /// Adapter, backend and driver.
+    pub device: String,
+    /// Whether it is a CPU driver (then the figures say nothing about a GPU).
+    pub cpu_driver: bool,
+    /// Repetitions of every case.
+    pub reps: usize,
+    /// Bytes per buffer of the copy probe.
+    pub copy_probe_bytes: u64,
+    /// Best copy bandwidth over the repetitions (read + written), B/s.
+    pub copy_bytes_per_s: f64,
+    /// The cases.
+    pub cases: Vec<GpuCase>,
+    /// What the GPU backend does not run yet, named so a reader does not look for it.
+    pub not_yet: Vec<String>,
+}
+
+/// Copy probe and periodic box of `size`³ nodes, `reps` repetitions each; each repetition
+/// runs enough steps to take about `seconds` of wall time.
+pub fn run(size: usize, reps: usize, seconds: f64) -> Result<GpuBenchReport, GpuError> {
+    let gpu = Gpu::new()?;
+    let reps = reps.max(1);
+    let limit = gpu
+        .limits
+        .max_storage_buffer_binding_size
+        .min(gpu.limits.max_buffer_size);
+    let copy_bytes = (512u64 << 20).min(limit);
+    let mut copy = 0.0f64;
+    for _ in 0..reps {
+        copy = copy.max(gpu.copy_bandwidth(copy_bytes, 20)?);
+    }
+    let dims = [size; 3];
+    let mut level = Level::<f32>::new(dims, 0.01, [0.0; 3]);
+    level.init_equilibrium(|p| (0.0, [0.01 * ((p[1] as f64) * 0.1).sin(), 0.0, 0.0]));
+    let mut box_ = GpuLevel::from_level(&gpu, &level)?;
+    drop(level);
+    let nodes = (size * size * size) as f64;
+    // Size the repetitions: two steps to warm up and estimate.
+    let probe = box_.time_steps(2)?.max(1e-6) / 2.0;
+    let steps = ((seconds / probe) as u64).clamp(2, 2000) / 2 * 2;
+    let mut rates: Vec<f64> = (0..reps)
+        .map(|_| {
+            box_.time_steps(steps)
+                .map(|t| nodes * steps as f64 / t / 1e6)
+        })
+        .collect::<Result<_, _>>()?;
+    rates.sort_by(f64::total_cmp);
+    let mlups = rates[rates.len() / 2];
+    let bytes = bytes_per_update::<f32>();
+    Ok(GpuBenchReport {
+        device: gpu.name(),
+        cpu_driver: gpu.is_cpu(),
+        reps,
+        copy_probe_bytes: copy_bytes,
+        copy_bytes_per_s: copy,
+        cases: vec![GpuCase {
+            case: "periodic_box".into(),
+            precision: "f32".into(),
+            cells: dims,
+            steps,
+            mlups,
+            mlups_min: rates[0],
+            mlups_max: rates[rates.len() - 1],
+            bytes_per_cell_update: bytes,
+            roofline_fraction: mlups * 1e6 * bytes as f64 / copy,
+        }],
+        not_yet: vec![
+            "box with a plate (bounce-back on the GPU)".into(),
+            "16-bit storage".into(),
+        ],
+    })
+}
