@@ -68,7 +68,8 @@ fn ci_runs_what_the_readme_documents() {
     for needed in [
         "cargo fmt --check",
         "cargo clippy --workspace --all-targets -- -D warnings",
-        "RUSTDOCFLAGS=\"-D warnings\" cargo doc --workspace --no-deps",
+        "cargo clippy --workspace --all-targets --features fluid/gpu -- -D warnings",
+        "RUSTDOCFLAGS=\"-D warnings\" cargo doc --workspace --no-deps --features fluid/gpu",
     ] {
         assert!(commands.contains(&needed), ".ci/run lacks `{needed}`");
     }
