@@ -1,11 +1,12 @@
 //! `fluid bench --backend gpu`: the device's copy bandwidth and the bulk kernel's MLUPS on a
 //! periodic box, measured in one run, and the roofline fraction MLUPS / (copy bandwidth /
-//! 152 B per node update), the figure FluidX3D's papers report (Lehmann et al., Computation
+//! bytes per node update: 152 in f32, 76 in f16s), the figure FluidX3D's papers report (Lehmann et al., Computation
 //! 10(6) 92, 2022).
 
-use super::{Gpu, GpuError, GpuLevel};
+use super::{Gpu, GpuError, GpuLevel, GpuStored};
 use crate::bench::bytes_per_update;
 use crate::level::Level;
+use crate::real::F16s;
 use serde::Serialize;
 
 /// One timed GPU case.
@@ -25,7 +26,7 @@ pub struct GpuCase {
     pub mlups_min: f64,
     /// Fastest repetition.
     pub mlups_max: f64,
-    /// Bytes per node update (38 populations moved).
+    /// Bytes per node update (38 populations moved: 152 in f32, 76 in f16s).
     pub bytes_per_cell_update: usize,
     /// MLUPS over copy bandwidth / bytes per update.
     pub roofline_fraction: f64,
@@ -50,8 +51,8 @@ pub struct GpuBenchReport {
     pub not_yet: Vec<String>,
 }
 
-/// Copy probe and periodic box of `size`³ nodes, `reps` repetitions each; each repetition
-/// runs enough steps to take about `seconds` of wall time.
+/// Copy probe and periodic box of `size`³ nodes in f32 and, where the device has 16-bit
+/// shaders, f16s; `reps` repetitions each, each running enough steps to take about `seconds`.
 pub fn run(size: usize, reps: usize, seconds: f64) -> Result<GpuBenchReport, GpuError> {
     let gpu = Gpu::new()?;
     let reps = reps.max(1);
@@ -64,10 +65,37 @@ pub fn run(size: usize, reps: usize, seconds: f64) -> Result<GpuBenchReport, Gpu
     for _ in 0..reps {
         copy = copy.max(gpu.copy_bandwidth(copy_bytes, 20)?);
     }
+    let mut cases = vec![periodic_box::<f32>(&gpu, size, reps, seconds, copy)?];
+    let mut not_yet = vec!["box with a plate (bounce-back on the GPU)".to_string()];
+    if gpu.has_f16() {
+        cases.push(periodic_box::<F16s>(&gpu, size, reps, seconds, copy)?);
+    } else {
+        not_yet.push("f16s: this adapter has no SHADER_F16".into());
+    }
+    not_yet.push("f16c (no 16-bit type for it on the device)".into());
+    Ok(GpuBenchReport {
+        device: gpu.name(),
+        cpu_driver: gpu.is_cpu(),
+        reps,
+        copy_probe_bytes: copy_bytes,
+        copy_bytes_per_s: copy,
+        cases,
+        not_yet,
+    })
+}
+
+/// The periodic box of `size`³ nodes stored as `T`: median MLUPS of `reps` repetitions.
+fn periodic_box<T: GpuStored>(
+    gpu: &Gpu,
+    size: usize,
+    reps: usize,
+    seconds: f64,
+    copy: f64,
+) -> Result<GpuCase, GpuError> {
     let dims = [size; 3];
-    let mut level = Level::<f32>::new(dims, 0.01, [0.0; 3]);
+    let mut level = Level::<T>::new(dims, 0.01, [0.0; 3]);
     level.init_equilibrium(|p| (0.0, [0.01 * ((p[1] as f64) * 0.1).sin(), 0.0, 0.0]));
-    let mut box_ = GpuLevel::from_level(&gpu, &level)?;
+    let mut box_ = GpuLevel::from_level(gpu, &level)?;
     drop(level);
     let nodes = (size * size * size) as f64;
     // Size the repetitions: two steps to warm up and estimate.
@@ -81,27 +109,16 @@ pub fn run(size: usize, reps: usize, seconds: f64) -> Result<GpuBenchReport, Gpu
         .collect::<Result<_, _>>()?;
     rates.sort_by(f64::total_cmp);
     let mlups = rates[rates.len() / 2];
-    let bytes = bytes_per_update::<f32>();
-    Ok(GpuBenchReport {
-        device: gpu.name(),
-        cpu_driver: gpu.is_cpu(),
-        reps,
-        copy_probe_bytes: copy_bytes,
-        copy_bytes_per_s: copy,
-        cases: vec![GpuCase {
-            case: "periodic_box".into(),
-            precision: "f32".into(),
-            cells: dims,
-            steps,
-            mlups,
-            mlups_min: rates[0],
-            mlups_max: rates[rates.len() - 1],
-            bytes_per_cell_update: bytes,
-            roofline_fraction: mlups * 1e6 * bytes as f64 / copy,
-        }],
-        not_yet: vec![
-            "box with a plate (bounce-back on the GPU)".into(),
-            "16-bit storage".into(),
-        ],
+    let bytes = bytes_per_update::<T>();
+    Ok(GpuCase {
+        case: "periodic_box".into(),
+        precision: T::NAME.into(),
+        cells: dims,
+        steps,
+        mlups,
+        mlups_min: rates[0],
+        mlups_max: rates[rates.len() - 1],
+        bytes_per_cell_update: bytes,
+        roofline_fraction: mlups * 1e6 * bytes as f64 / copy,
     })
 }

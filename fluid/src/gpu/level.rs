@@ -1,7 +1,7 @@
 //! [`GpuLevel`]: one periodic level on the device, loaded from and read back into a CPU
 //! [`Level`], so the CPU's initialisation, moments and checks serve both backends.
 
-use super::{shader, Gpu, GpuError};
+use super::{shader, Gpu, GpuError, GpuStored};
 use crate::collision::Relaxation;
 use crate::lattice::{opposite, C, Q};
 use crate::level::Level;
@@ -19,9 +19,10 @@ struct Params {
     pad: [u32; 3],
 }
 
-/// A periodic level of f32 deviations on the GPU, stepped with the AA pattern.
+/// A periodic level of deviations on the GPU, stored as `T` (f32 or f16s), computed in f32,
+/// stepped with the AA pattern.
 #[derive(Debug)]
-pub struct GpuLevel<'g> {
+pub struct GpuLevel<'g, T: GpuStored = f32> {
     gpu: &'g Gpu,
     dims: [usize; 3],
     nu: f64,
@@ -33,11 +34,18 @@ pub struct GpuLevel<'g> {
     pipelines: [wgpu::ComputePipeline; 2],
     bind: wgpu::BindGroup,
     groups: (u32, u32),
+    format: std::marker::PhantomData<T>,
 }
 
-impl<'g> GpuLevel<'g> {
+impl<'g, T: GpuStored> GpuLevel<'g, T> {
     /// The device copy of `level`: its populations, viscosity, force and step count.
-    pub fn from_level(gpu: &'g Gpu, level: &Level<f32>) -> Result<GpuLevel<'g>, GpuError> {
+    pub fn from_level(gpu: &'g Gpu, level: &Level<T>) -> Result<GpuLevel<'g, T>, GpuError> {
+        if T::NEEDS_F16 && !gpu.has_f16() {
+            return Err(GpuError::Unsupported {
+                adapter: gpu.info.name.clone(),
+                what: format!("store {} populations (no SHADER_F16)", T::NAME),
+            });
+        }
         let dims = level.dims();
         let n = dims[0] * dims[1] * dims[2];
         let too_many = || GpuError::Limit {
@@ -47,7 +55,8 @@ impl<'g> GpuLevel<'g> {
             adapter: gpu.info.name.clone(),
         };
         let n32 = u32::try_from(n).map_err(|_| too_many())?;
-        let bytes = 4 * n as u64;
+        // Buffer sizes are whole 4-byte words.
+        let bytes = (T::BYTES * n).div_ceil(4) as u64 * 4;
         gpu.check_bindings(&format!("grid {dims:?}"), bytes, Q as u32)?;
         let arrays: Vec<wgpu::Buffer> = (0..Q)
             .map(|q| gpu.storage(&format!("f{q}"), bytes))
@@ -69,12 +78,30 @@ impl<'g> GpuLevel<'g> {
         });
         gpu.queue
             .write_buffer(&uniform, 0, bytemuck::bytes_of(&params));
+        // A shader the device rejects is an error to report, not a panic.
+        let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = gpu
             .device
             .create_shader_module(wgpu::ShaderModuleDescriptor {
                 label: Some("stream_collide"),
-                source: wgpu::ShaderSource::Wgsl(shader::stream_collide().into()),
+                source: wgpu::ShaderSource::Wgsl(shader::stream_collide::<T>().into()),
             });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            let info = pollster::block_on(module.get_compilation_info());
+            let why: Vec<String> = info.messages.iter().map(|m| m.message.clone()).collect();
+            return Err(GpuError::Unsupported {
+                adapter: gpu.info.name.clone(),
+                what: format!(
+                    "compile the {} stream-collide shader: {}",
+                    T::NAME,
+                    if why.is_empty() {
+                        e.to_string()
+                    } else {
+                        why.join("; ")
+                    }
+                ),
+            });
+        }
         // One explicit layout, so one bind group serves both parities' pipelines.
         let storage = |binding: u32| wgpu::BindGroupLayoutEntry {
             binding,
@@ -151,6 +178,7 @@ impl<'g> GpuLevel<'g> {
             pipelines,
             bind,
             groups: gpu.groups(n as u64),
+            format: std::marker::PhantomData,
         };
         out.upload(level);
         Ok(out)
@@ -189,18 +217,24 @@ impl<'g> GpuLevel<'g> {
     }
 
     /// Every node's f_i from `level` into the device arrays.
-    fn upload(&mut self, level: &Level<f32>) {
+    fn upload(&mut self, level: &Level<T>) {
         let n = self.dims.iter().product::<usize>();
-        let mut host = vec![vec![0.0f32; n]; Q];
+        let mut host = vec![vec![T::default(); n]; Q];
         self.for_each_node(|x| {
             let g = level.node_populations(x);
             for (i, v) in g.iter().enumerate() {
                 let (a, k) = self.incoming(i, x);
-                host[a][k] = *v as f32;
+                // Exact: `v` is a stored value of this format.
+                host[a][k] = T::from_f64(*v);
             }
         });
         for (b, h) in self.arrays.iter().zip(&host) {
-            self.gpu.queue.write_buffer(b, 0, bytemuck::cast_slice(h));
+            let mut bytes = Vec::with_capacity(b.size() as usize);
+            for v in h {
+                v.to_bytes(&mut bytes);
+            }
+            bytes.resize(b.size() as usize, 0);
+            self.gpu.queue.write_buffer(b, 0, &bytes);
         }
     }
 
@@ -249,17 +283,17 @@ impl<'g> GpuLevel<'g> {
 
     /// The device state as a CPU level (same viscosity, force and step count), for output,
     /// moments and comparison with the CPU kernel.
-    pub fn to_level(&self) -> Result<Level<f32>, GpuError> {
+    pub fn to_level(&self) -> Result<Level<T>, GpuError> {
         let refs: Vec<&wgpu::Buffer> = self.arrays.iter().collect();
-        let host = self.gpu.read_f32(&refs)?;
-        let mut level = Level::<f32>::new(self.dims, self.nu, self.force);
+        let host = self.gpu.read_bytes(&refs)?;
+        let mut level = Level::<T>::new(self.dims, self.nu, self.force);
         let zeros = vec![0.0; level.populations().raw().len()];
         level.restore(&zeros, self.steps);
         self.for_each_node(|x| {
             let idx = level.incoming_indices(x);
             for (i, &at) in idx.iter().enumerate() {
                 let (a, k) = self.incoming(i, x);
-                level.set_value(at, f64::from(host[a][k]));
+                level.set_value(at, T::from_bytes(&host[a], k).to_f64());
             }
         });
         Ok(level)

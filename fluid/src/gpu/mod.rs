@@ -9,14 +9,17 @@
 //!   buffers (structure of arrays, one per direction), the AA pattern's two parities as two
 //!   pipelines of one shader, many steps per submission.
 //!
-//! Not yet on the GPU (the refusal in the spec says so): two levels, moving surfaces, 16-bit
-//! storage.
+//! Storage: f32, and f16s ([`GpuStored`]) where the device has `SHADER_F16`. Not yet on the
+//! GPU (the refusals in the spec and in `FluidSolver::from_spec` say so): two levels, moving
+//! surfaces, f16c.
 
 pub mod bench;
 mod level;
 mod shader;
+mod storage;
 
 pub use level::GpuLevel;
+pub use storage::GpuStored;
 
 use std::time::Instant;
 
@@ -49,6 +52,14 @@ pub enum GpuError {
         /// Adapter name.
         adapter: String,
     },
+    /// The device lacks a feature the case needs.
+    #[error("the GPU adapter {adapter} cannot {what}")]
+    Unsupported {
+        /// Adapter name.
+        adapter: String,
+        /// What it cannot do.
+        what: String,
+    },
     /// Reading results back failed.
     #[error("reading GPU results back failed: {0}")]
     Readback(String),
@@ -61,6 +72,7 @@ pub struct Gpu {
     queue: wgpu::Queue,
     info: wgpu::AdapterInfo,
     limits: wgpu::Limits,
+    features: wgpu::Features,
 }
 
 /// Threads per workgroup of every kernel here (one node or one vec4 per thread).
@@ -79,9 +91,12 @@ impl Gpu {
         .map_err(|e| GpuError::NoAdapter(e.to_string()))?;
         let info = adapter.get_info();
         let limits = adapter.limits();
+        // 16-bit storage and arithmetic where the adapter has them (f16s populations).
+        let features = adapter.features() & wgpu::Features::SHADER_F16;
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("flexswim fluid"),
             required_limits: limits.clone(),
+            required_features: features,
             ..Default::default()
         }))
         .map_err(|e| GpuError::Device {
@@ -93,6 +108,7 @@ impl Gpu {
             queue,
             info,
             limits,
+            features,
         })
     }
 
@@ -102,6 +118,11 @@ impl Gpu {
             "{} ({:?}, {} {})",
             self.info.name, self.info.backend, self.info.driver, self.info.driver_info
         )
+    }
+
+    /// Whether populations can be stored in 16 bits (f16s) on this device.
+    pub fn has_f16(&self) -> bool {
+        self.features.contains(wgpu::Features::SHADER_F16)
     }
 
     /// Whether the adapter is a CPU implementation (lavapipe, WARP, SwiftShader).
@@ -166,8 +187,8 @@ impl Gpu {
             .map_err(|e| GpuError::Readback(e.to_string()))
     }
 
-    /// Copies `buffers` back to the host, in order, as f32.
-    fn read_f32(&self, buffers: &[&wgpu::Buffer]) -> Result<Vec<Vec<f32>>, GpuError> {
+    /// Copies `buffers` back to the host, in order.
+    fn read_bytes(&self, buffers: &[&wgpu::Buffer]) -> Result<Vec<Vec<u8>>, GpuError> {
         let mut out = Vec::with_capacity(buffers.len());
         for b in buffers {
             let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
@@ -191,7 +212,7 @@ impl Gpu {
                 .slice(..)
                 .get_mapped_range()
                 .map_err(|e| GpuError::Readback(e.to_string()))?;
-            out.push(bytemuck::cast_slice::<u8, f32>(&view).to_vec());
+            out.push(view.to_vec());
             drop(view);
             staging.unmap();
         }

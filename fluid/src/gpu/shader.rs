@@ -5,6 +5,7 @@
 //! same arithmetic as [`crate::collision::collide`]), 19 stores, one node per thread, no
 //! loops or arrays indexed at run time, so every population lives in a register.
 
+use super::storage::GpuStored;
 use crate::lattice::{opposite, C, Q};
 use std::fmt::Write;
 
@@ -28,12 +29,17 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
 /// writes f_i* back at x into array ī; an odd step reads f_i at x from array ī at x − c_i and
 /// writes f_i* into array i at x + c_i. Each thread owns the locations it reads, so there is
 /// no race and no second copy.
-pub fn stream_collide() -> String {
+/// `T` is the storage format: its loads widen to f32 and its stores round from it.
+pub fn stream_collide<T: GpuStored>() -> String {
     let mut s = String::new();
+    if T::NEEDS_F16 {
+        s.push_str("enable f16;\n");
+    }
     for q in 0..Q {
         writeln!(
             s,
-            "@group(0) @binding({q}) var<storage, read_write> f{q}: array<f32>;"
+            "@group(0) @binding({q}) var<storage, read_write> pop{q}: array<{}>;",
+            T::WGSL
         )
         .unwrap();
     }
@@ -71,19 +77,27 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     let at = |d: [i32; 3]| format!("x{} + nx * (y{} + ny * z{})", d[0] + 1, d[1] + 1, d[2] + 1);
     let neg = |c: [i32; 3]| c.map(|v| -v);
     for (q, &c) in C.iter().enumerate() {
-        writeln!(s, "        g[{q}] = f{}[{}];", opposite(q), at(neg(c))).unwrap();
+        let e = format!("pop{}[{}]", opposite(q), at(neg(c)));
+        writeln!(s, "        g[{q}] = {};", T::wgsl_load(&e)).unwrap();
     }
     s.push_str("    } else {\n");
     for q in 0..Q {
-        writeln!(s, "        g[{q}] = f{q}[cell];").unwrap();
+        writeln!(
+            s,
+            "        g[{q}] = {};",
+            T::wgsl_load(&format!("pop{q}[cell]"))
+        )
+        .unwrap();
     }
     s.push_str("    }\n    let h = collide(g);\n    if (ODD) {\n");
     for (q, &c) in C.iter().enumerate() {
-        writeln!(s, "        f{q}[{}] = h[{q}];", at(c)).unwrap();
+        let v = T::wgsl_store(&format!("h[{q}]"));
+        writeln!(s, "        pop{q}[{}] = {v};", at(c)).unwrap();
     }
     s.push_str("    } else {\n");
     for q in 0..Q {
-        writeln!(s, "        f{}[cell] = h[{q}];", opposite(q)).unwrap();
+        let v = T::wgsl_store(&format!("h[{q}]"));
+        writeln!(s, "        pop{}[cell] = {v};", opposite(q)).unwrap();
     }
     s.push_str("    }\n}\n");
     s

@@ -21,7 +21,7 @@
 use super::{load_each, store_each, Stored};
 
 /// 2¹⁵, the scale of [`F16s`] (eq. H1).
-const SCALE: f32 = 32768.0;
+pub(crate) const SCALE: f32 = 32768.0;
 
 /// Population stored as IEEE binary16 of g · 2¹⁵ (FP16S of Lehmann et al. 2022).
 #[derive(Clone, Copy, Default, PartialEq, Eq, Debug)]

@@ -1,13 +1,13 @@
 //! The GPU backend against the CPU (issue 13): the bulk kernel on a perturbed periodic box
 //! against the slow f64 reference kernel and the CPU's f32 kernel, mass conservation, and
-//! the Taylor–Green decay's viscosity. Tolerances are the issue's: 1e-5 relative in the
+//! the Taylor–Green decay's viscosity; the same for f16s storage where the device has it. Tolerances are the issue's: 1e-5 relative in the
 //! populations after 100 steps (f32 rounding over 100 steps is ~1e-6), mass to 1e-6, ν to 1 %.
 //!
 //! Without an adapter these tests say so and pass, except under `CI=true`, where they fail:
 //! CI installs the CPU Vulkan driver (lavapipe), so a missing adapter there is a broken set-up.
 
 use crate::taylor_green::{kinetic_energy, taylor_green_start};
-use fluid::gpu::{Gpu, GpuLevel};
+use fluid::gpu::{Gpu, GpuLevel, GpuStored};
 use fluid::kernel::reference::ReferenceLattice;
 use fluid::lattice::{Q, W};
 use fluid::level::Level;
@@ -31,9 +31,9 @@ fn device() -> Option<Gpu> {
 
 /// A 32³ box at rest plus random perturbations of every population (xorshift, fixed seed),
 /// of size 1e-3, and a small body force so the force terms are exercised too.
-fn perturbed_box() -> Level<f32> {
+fn perturbed_box<T: GpuStored>() -> Level<T> {
     let dims = [32, 32, 32];
-    let mut level = Level::<f32>::new(dims, 0.04, [2e-6, -1e-6, 5e-7]);
+    let mut level = Level::<T>::new(dims, 0.04, [2e-6, -1e-6, 5e-7]);
     level.init_equilibrium(|_| (0.0, [0.0; 3]));
     let mut s = 0x2545_F491u32;
     let mut next = move || {
@@ -56,7 +56,7 @@ fn perturbed_box() -> Level<f32> {
 }
 
 /// Largest |f_a − f_b| / f_b over every population of every node (f = g + a_i).
-fn worst_relative(a: &Level<f32>, full: impl Fn([i64; 3]) -> [f64; Q]) -> f64 {
+fn worst_relative<T: GpuStored>(a: &Level<T>, full: impl Fn([i64; 3]) -> [f64; Q]) -> f64 {
     let [nx, ny, nz] = a.dims().map(|d| d as i64);
     let mut worst = 0.0f64;
     for z in 0..nz {
@@ -73,10 +73,31 @@ fn worst_relative(a: &Level<f32>, full: impl Fn([i64; 3]) -> [f64; Q]) -> f64 {
     worst
 }
 
+/// The reference kernel (f64, full populations) started from `start`'s stored values.
+fn reference_from<T: GpuStored>(start: &Level<T>) -> ReferenceLattice {
+    let mut reference = ReferenceLattice {
+        dims: start.dims(),
+        f: Vec::new(),
+        lambda: fluid::collision::lambda(start.viscosity()),
+        lambda_nu: -1.0,
+        force: start.force(),
+    };
+    let [nx, ny, nz] = start.dims().map(|d| d as i64);
+    for z in 0..nz {
+        for y in 0..ny {
+            for x in 0..nx {
+                let g = start.node_populations([x, y, z]);
+                reference.f.push(std::array::from_fn(|i| g[i] + W[i]));
+            }
+        }
+    }
+    reference
+}
+
 #[test]
 fn gpu_kernel_matches_the_cpu_reference_on_a_perturbed_box() {
     let Some(gpu) = device() else { return };
-    let start = perturbed_box();
+    let start = perturbed_box::<f32>();
     let mut on_gpu = GpuLevel::from_level(&gpu, &start).unwrap();
     // An odd and an even count, so both parities are read back.
     on_gpu.stream_collide(99).unwrap();
@@ -86,21 +107,7 @@ fn gpu_kernel_matches_the_cpu_reference_on_a_perturbed_box() {
     assert_eq!(gpu_level.steps(), 100);
 
     let mut cpu = start.clone();
-    let mut reference = ReferenceLattice {
-        dims: start.dims(),
-        f: Vec::new(),
-        lambda: fluid::collision::lambda(start.viscosity()),
-        lambda_nu: -1.0,
-        force: start.force(),
-    };
-    for z in 0..32 {
-        for y in 0..32 {
-            for x in 0..32 {
-                let g = start.node_populations([x, y, z]);
-                reference.f.push(std::array::from_fn(|i| g[i] + W[i]));
-            }
-        }
-    }
+    let mut reference = reference_from(&start);
     let mut worst_99 = 0.0;
     for s in 0..100 {
         cpu.stream_collide();
@@ -129,7 +136,7 @@ fn gpu_kernel_matches_the_cpu_reference_on_a_perturbed_box() {
 #[test]
 fn gpu_kernel_conserves_mass() {
     let Some(gpu) = device() else { return };
-    let start = perturbed_box();
+    let start = perturbed_box::<f32>();
     let m0 = start.total_mass();
     let mut on_gpu = GpuLevel::from_level(&gpu, &start).unwrap();
     on_gpu.stream_collide(1000).unwrap();
@@ -167,6 +174,90 @@ fn gpu_taylor_green_viscosity_within_1_percent() {
     }
 }
 
+/// f16s on the device (issue 13: "the 16-bit storage of the 16-bit issue where the device
+/// supports it"): the box against the f64 reference, bounded by the format's rounding (eq. H3)
+/// accumulated step by step, and beside the CPU's f16s kernel; Taylor–Green ν within 1 % away
+/// from τ = ½, where f16s holds on the CPU too (docs/method.md, "16-bit population storage").
+#[test]
+fn gpu_f16s_storage_matches_the_reference_within_its_rounding() {
+    use fluid::real::F16s;
+    let Some(gpu) = device() else { return };
+    if !gpu.has_f16() {
+        assert!(
+            !std::env::var("CI").is_ok_and(|v| v == "true"),
+            "CI's lavapipe has SHADER_F16"
+        );
+        eprintln!("skipping: the adapter has no SHADER_F16");
+        return;
+    }
+    let start = perturbed_box::<F16s>();
+    let steps = 100;
+    let mut on_gpu = GpuLevel::from_level(&gpu, &start).unwrap();
+    on_gpu.stream_collide(steps).unwrap();
+    let gpu_level = on_gpu.to_level().unwrap();
+    let mut cpu = start.clone();
+    let mut reference = reference_from(&start);
+    for _ in 0..steps {
+        cpu.stream_collide();
+        reference.step();
+    }
+    // The bound: every step rounds each deviation g to a neighbouring binary16 value of g·2¹⁵,
+    // within 2⁻¹⁰ |g| (WGSL may round either way; RNE halves it), and the collision does not
+    // amplify the errors, so after n steps |Δf| / f ≤ n · 2⁻¹⁰ · max |g| / min f.
+    let [nx, ny, nz] = start.dims().map(|d| d as i64);
+    let (mut max_g, mut min_f) = (0.0f64, f64::INFINITY);
+    for z in 0..nz {
+        for y in 0..ny {
+            for x in 0..nx {
+                let g = start.node_populations([x, y, z]);
+                for i in 0..Q {
+                    max_g = max_g.max(g[i].abs());
+                    min_f = min_f.min(g[i] + W[i]);
+                }
+            }
+        }
+    }
+    let bound = steps as f64 * 2f64.powi(-10) * max_g / min_f;
+    let full = |x| reference.f[reference.node(x)];
+    let gpu_err = worst_relative(&gpu_level, full);
+    let cpu_err = worst_relative(&cpu, full);
+    println!(
+        "f16s, 100 steps, against the f64 reference: GPU {gpu_err:.2e}, CPU {cpu_err:.2e}, \
+         bound {bound:.2e}"
+    );
+    assert!(gpu_err <= bound, "{gpu_err:e} > {bound:e}");
+    // The sharper check: the CPU's f16s kernel (validated against analytic flows in
+    // storage16.rs) makes the same roundings to nearest; WGSL may take either neighbour,
+    // which at most doubles each rounding error.
+    assert!(
+        gpu_err <= 2.0 * cpu_err,
+        "GPU {gpu_err:e} against the CPU's f16s {cpu_err:e}"
+    );
+
+    for tau in [0.6, 1.0] {
+        let nu = (tau - 0.5) / 3.0;
+        let (start, decay) = taylor_green_start::<F16s>(tau, 0.01);
+        let mut on_gpu = GpuLevel::from_level(&gpu, &start).unwrap();
+        let mut samples = Vec::new();
+        let mut s = 0;
+        while s <= decay.steps {
+            if decay.sampled(s) {
+                samples.push((s as f64, kinetic_energy(&on_gpu.to_level().unwrap())));
+            }
+            let next = (s / decay.every + 1) * decay.every;
+            on_gpu.stream_collide((next - s) as u64).unwrap();
+            s = next;
+        }
+        let fit = decay.fitted_viscosity(&samples);
+        let err = (fit - nu).abs() / nu;
+        println!(
+            "GPU f16s TGV τ = {tau}: ν_fit = {fit:.6e}, error {:.3} %",
+            100.0 * err
+        );
+        assert!(err < 0.01, "τ = {tau}: relative error {err}");
+    }
+}
+
 #[test]
 fn gpu_bench_reports_the_copy_bandwidth_and_the_box() {
     if device().is_none() {
@@ -192,6 +283,10 @@ fn gpu_bench_reports_the_copy_bandwidth_and_the_box() {
     assert_eq!(case["cells"], serde_json::json!([32, 32, 32]));
     assert!(case["mlups"].as_f64().unwrap() > 0.0, "{v}");
     assert_eq!(case["bytes_per_cell_update"], 152);
+    if let Some(half) = v["cases"].get(1) {
+        assert_eq!(half["precision"], "f16s");
+        assert_eq!(half["bytes_per_cell_update"], 76);
+    }
     let fraction = case["roofline_fraction"].as_f64().unwrap();
     let want =
         case["mlups"].as_f64().unwrap() * 1e6 * 152.0 / v["copy_bytes_per_s"].as_f64().unwrap();
