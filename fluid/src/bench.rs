@@ -433,7 +433,8 @@ pub fn roofline_fraction(mlups: f64, bandwidth: f64, bytes: usize) -> f64 {
     mlups * 1e6 / (bandwidth / bytes as f64)
 }
 
-fn median(v: &mut [f64]) -> f64 {
+/// Median of `v` (sorted in place): the middle value, or the mean of the two middle ones.
+pub(crate) fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
     if n % 2 == 1 {

@@ -4,7 +4,7 @@
 //! 10(6) 92, 2022).
 
 use super::{Gpu, GpuError, GpuLevel, GpuStored};
-use crate::bench::bytes_per_update;
+use crate::bench::{bytes_per_update, median, roofline_fraction};
 use crate::level::Level;
 use crate::real::F16s;
 use serde::Serialize;
@@ -107,8 +107,7 @@ fn periodic_box<T: GpuStored>(
                 .map(|t| nodes * steps as f64 / t / 1e6)
         })
         .collect::<Result<_, _>>()?;
-    rates.sort_by(f64::total_cmp);
-    let mlups = rates[rates.len() / 2];
+    let mlups = median(&mut rates);
     let bytes = bytes_per_update::<T>();
     Ok(GpuCase {
         case: "periodic_box".into(),
@@ -119,6 +118,6 @@ fn periodic_box<T: GpuStored>(
         mlups_min: rates[0],
         mlups_max: rates[rates.len() - 1],
         bytes_per_cell_update: bytes,
-        roofline_fraction: mlups * 1e6 * bytes as f64 / copy,
+        roofline_fraction: roofline_fraction(mlups, copy, bytes),
     })
 }

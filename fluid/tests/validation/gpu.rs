@@ -146,25 +146,23 @@ fn gpu_kernel_conserves_mass() {
     assert!(drift <= 1e-6, "{drift:e}");
 }
 
+/// The Taylor–Green decay of taylor_green.rs run on the device, stored as `T`: fitted ν.
+fn gpu_fitted_viscosity<T: GpuStored>(gpu: &Gpu, tau: f64) -> f64 {
+    let (start, decay) = taylor_green_start::<T>(tau, 0.01);
+    let mut on_gpu = GpuLevel::from_level(gpu, &start).unwrap();
+    decay.fitted_viscosity_of(
+        &mut on_gpu,
+        |g| kinetic_energy(&g.to_level().unwrap()),
+        |g, n| g.stream_collide(n as u64).unwrap(),
+    )
+}
+
 #[test]
 fn gpu_taylor_green_viscosity_within_1_percent() {
     let Some(gpu) = device() else { return };
     for tau in [0.51, 0.6, 1.0] {
         let nu = (tau - 0.5) / 3.0;
-        let (start, decay) = taylor_green_start::<f32>(tau, 0.01);
-        let mut on_gpu = GpuLevel::from_level(&gpu, &start).unwrap();
-        let mut samples = Vec::new();
-        let mut s = 0;
-        while s <= decay.steps {
-            if decay.sampled(s) {
-                samples.push((s as f64, kinetic_energy(&on_gpu.to_level().unwrap())));
-            }
-            // Straight to the next sample.
-            let next = (s / decay.every + 1) * decay.every;
-            on_gpu.stream_collide((next - s) as u64).unwrap();
-            s = next;
-        }
-        let fit = decay.fitted_viscosity(&samples);
+        let fit = gpu_fitted_viscosity::<f32>(&gpu, tau);
         let err = (fit - nu).abs() / nu;
         println!(
             "GPU TGV τ = {tau}: ν_fit = {fit:.6e}, ν = {nu:.6e}, error {:.3} %",
@@ -236,19 +234,7 @@ fn gpu_f16s_storage_matches_the_reference_within_its_rounding() {
 
     for tau in [0.6, 1.0] {
         let nu = (tau - 0.5) / 3.0;
-        let (start, decay) = taylor_green_start::<F16s>(tau, 0.01);
-        let mut on_gpu = GpuLevel::from_level(&gpu, &start).unwrap();
-        let mut samples = Vec::new();
-        let mut s = 0;
-        while s <= decay.steps {
-            if decay.sampled(s) {
-                samples.push((s as f64, kinetic_energy(&on_gpu.to_level().unwrap())));
-            }
-            let next = (s / decay.every + 1) * decay.every;
-            on_gpu.stream_collide((next - s) as u64).unwrap();
-            s = next;
-        }
-        let fit = decay.fitted_viscosity(&samples);
+        let fit = gpu_fitted_viscosity::<F16s>(&gpu, tau);
         let err = (fit - nu).abs() / nu;
         println!(
             "GPU f16s TGV τ = {tau}: ν_fit = {fit:.6e}, error {:.3} %",

@@ -15,14 +15,15 @@ pub fn fitted_viscosity<T: fluid::real::Stored>(tau: f64) -> f64 {
 /// [`fitted_viscosity`] at amplitude `u0`.
 pub fn fitted_viscosity_at<T: fluid::real::Stored>(tau: f64, u0: f64) -> f64 {
     let (mut lvl, decay) = taylor_green_start::<T>(tau, u0);
-    let mut samples = Vec::new();
-    for s in 0..=decay.steps {
-        if decay.sampled(s) {
-            samples.push((s as f64, kinetic_energy(&lvl)));
-        }
-        lvl.stream_collide();
-    }
-    decay.fitted_viscosity(&samples)
+    decay.fitted_viscosity_of(
+        &mut lvl,
+        |l| kinetic_energy(l),
+        |l, n| {
+            for _ in 0..n {
+                l.stream_collide();
+            }
+        },
+    )
 }
 
 /// The sampling of one decay run: `steps` steps, the energy every `every` steps from a fifth
@@ -34,8 +35,25 @@ pub struct Decay {
 }
 
 impl Decay {
-    pub fn sampled(&self, s: usize) -> bool {
-        s.is_multiple_of(self.every) && s >= self.steps / 5
+    /// Runs the decay on `state` (whatever holds the flow: a CPU level, a GPU level), taking
+    /// `energy` at every sampled step and `advance`-ing it `n` steps between samples, and
+    /// returns the fitted ν.
+    pub fn fitted_viscosity_of<S>(
+        &self,
+        state: &mut S,
+        energy: impl Fn(&S) -> f64,
+        mut advance: impl FnMut(&mut S, usize),
+    ) -> f64 {
+        let mut samples = Vec::new();
+        let mut s = 0;
+        while s <= self.steps {
+            if s >= self.steps / 5 {
+                samples.push((s as f64, energy(state)));
+            }
+            advance(state, self.every);
+            s += self.every;
+        }
+        self.fitted_viscosity(&samples)
     }
 
     /// ν from the slope of ln E against t: E ∝ exp(−2ν · 2k² t).
