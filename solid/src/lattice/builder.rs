@@ -82,7 +82,8 @@ pub struct Lattice {
     /// leading edge that complete the bending units of the prescribed columns, so the clamp
     /// has zero slope in every row (not part of the plate's surface or mass).
     pub plate_node: Vec<bool>,
-    /// For a ghost node, the plate node one spacing downstream in its row (u32::MAX otherwise):
+    /// For a ghost node, a plate node downstream of it: the next in its row, or a diagonal
+    /// neighbour where a sloped leading edge meets the ghost only there (u32::MAX otherwise):
     /// when the leading edge is free in x the ghost keeps its distance Δs to it and hands it
     /// its x force, so F_e · x̂ = 0 holds for the whole clamp.
     pub ghost_partner: Vec<u32>,
@@ -271,14 +272,19 @@ impl Lattice {
         }
         let prescribed: Vec<bool> = rest.iter().map(|p| p[0] < 0.5 * ds).collect();
         let plate_node: Vec<bool> = ghost.iter().map(|g| !g).collect();
-        // Each ghost follows its row's first plate node (its E neighbour) in x.
+        // Each ghost follows a downstream plate node in x: its E neighbour, or, where a sloped
+        // leading edge touches the ghost only diagonally, its NE or SE neighbour. A ghost left
+        // without one would hold its x and anchor a free plate.
         let ghost_partner: Vec<u32> = (0..n)
             .map(|v| {
-                if ghost[v] {
-                    neighbour(v, 0).map(|u| u as u32).unwrap_or(u32::MAX)
-                } else {
-                    u32::MAX
+                if !ghost[v] {
+                    return u32::MAX;
                 }
+                [0, 1, 5]
+                    .into_iter()
+                    .filter_map(|d| neighbour(v, d))
+                    .find(|&u| !ghost[u])
+                    .map_or(u32::MAX, |u| u as u32)
             })
             .collect();
         // Centre line: the row(s) nearest y = 0.

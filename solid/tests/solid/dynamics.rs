@@ -120,6 +120,50 @@ fn free_leading_edge_conserves_x_momentum() {
     assert!(rel < 1e-11, "{rel}");
 }
 
+/// Newton's second law for the whole free plate: with the leading edge free in x and a uniform
+/// x force per unit mass g on every plate node, Σ m v_x = M g t (internal forces cancel, the
+/// clamp acts only in y and z). Trapezoids of every width ratio, whose ghost nodes sit on a
+/// sloped leading edge, included.
+#[test]
+fn free_plate_accelerates_under_uniform_x_force() {
+    for (wr, ar) in [(0.25, 6.25), (0.5, 3.75), (1.0, 2.5), (4.0, 1.5625)] {
+        let mut p = plate(&[
+            "swimmer.shape=\"trapezoid\"",
+            "swimmer.length=16.0",
+            "swimmer.node_spacing=2.0",
+            &format!("swimmer.width_ratio={wr}"),
+            &format!("swimmer.aspect_ratio={ar}"),
+            "actuation.leading_edge=free",
+        ]);
+        let l = p.lattice().clone();
+        let g = 1e-5;
+        let f: Vec<[f64; 3]> = (0..l.len())
+            .map(|v| {
+                if l.plate_node[v] {
+                    [g * l.mass[v], 0.0, 0.0]
+                } else {
+                    [0.0; 3]
+                }
+            })
+            .collect();
+        p.set_external_nodal_forces(&f).unwrap();
+        // a(0) under the force just set (the first half kick uses the stored a).
+        let (pos, vel) = (p.positions().to_vec(), p.velocities().to_vec());
+        p.set_positions_velocities(&pos, &vel);
+        let total_mass: f64 = l.mass.iter().sum();
+        let steps = 200;
+        for _ in 0..steps {
+            p.step_fluid_step();
+        }
+        let px: f64 = (0..l.len()).map(|v| l.mass[v] * p.velocities()[v][0]).sum();
+        let t = p.time();
+        let expected = total_mass * g * t;
+        let rel = (px / expected - 1.0).abs();
+        println!("w_R {wr}: Σ m v_x / (M g t) - 1 = {rel:.1e}");
+        assert!(rel < 1e-9, "w_R {wr}: Σ m v_x = {px}, M g t = {expected}");
+    }
+}
+
 /// Checkpoints: a run resumed from a saved state (in memory, and through JSON) continues bit
 /// for bit like the uninterrupted run.
 #[test]

@@ -55,3 +55,37 @@ fn example_specs_build_plates() {
     }
     assert!(count >= 7, "{count} examples");
 }
+
+/// Every ghost node of a free leading edge has a downstream plate partner to follow in x, for
+/// trapezoids whose sloped leading edge meets the ghost column only diagonally too (an orphan
+/// ghost keeps its x and anchors the plate: the Ch. 4 trapezoids with w_R < 1 swam at U = 0).
+#[test]
+fn every_ghost_has_a_partner() {
+    for (wr, ar) in [
+        (0.25, 6.25),
+        (0.5, 3.75),
+        (1.0, 2.5),
+        (2.0, 1.875),
+        (4.0, 1.5625),
+    ] {
+        for (length, ds) in [(16.0, 2.0), (50.0, 2.325)] {
+            let p = plate(&[
+                "swimmer.shape=\"trapezoid\"",
+                &format!("swimmer.length={length}"),
+                &format!("swimmer.node_spacing={ds}"),
+                &format!("swimmer.width_ratio={wr}"),
+                &format!("swimmer.aspect_ratio={ar}"),
+            ]);
+            let l = p.lattice();
+            for g in (0..l.len()).filter(|&v| !l.plate_node[v]) {
+                let partner = l.ghost_partner[g];
+                assert!(
+                    partner != u32::MAX && l.plate_node[partner as usize],
+                    "w_R {wr}, L {length}: ghost at {:?} has no plate partner",
+                    l.rest[g]
+                );
+                assert!(l.rest[partner as usize][0] > l.rest[g][0]);
+            }
+        }
+    }
+}
