@@ -8,7 +8,7 @@ use crate::solver::{LevelConfig, SolverState, SurfaceSolver};
 use shared::spec::{Precision, Spec};
 
 /// The fluid solver built from a spec: f32, f64 or one of the 16-bit storage formats.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub enum FluidSolver {
     /// Populations stored as f32 deviations.
     F32(SurfaceSolver<f32>),

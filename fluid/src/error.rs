@@ -33,6 +33,9 @@ pub enum FluidError {
         /// NaN or Mach number found.
         what: String,
     },
+    /// The device holding the level (the GPU backend) failed.
+    #[error("{0}")]
+    Device(String),
     /// A part of the method this build does not provide.
     #[error("{0}")]
     Unsupported(String),

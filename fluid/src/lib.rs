@@ -40,6 +40,7 @@ pub mod bench;
 pub mod boundary;
 pub mod cli;
 pub mod collision;
+pub mod device;
 pub mod error;
 pub mod field;
 #[cfg(feature = "gpu")]

@@ -1,7 +1,11 @@
 //! The surface-coupled solver one fluid step at a time: the API the coordinator drives and the
 //! standalone mode uses. See the crate doc for the step.
 
-use crate::boundary::{bounce_back, refill_swept_nodes, BounceScratch, RefillInputs, Swept};
+use crate::boundary::{
+    bounce_back, bounce_stencil, find_swept_nodes, refill_nodes, refill_stencil, BounceScratch,
+    GatheredNodes, RefillInputs, Swept,
+};
+use crate::device::LevelDevice;
 use crate::error::FluidError;
 use crate::level::Level;
 use crate::moments::Region;
@@ -31,9 +35,16 @@ pub struct LevelConfig {
 }
 
 /// A periodic fluid level with a moving triangulated surface in it.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct SurfaceSolver<T: Stored> {
     level: Level<T>,
+    /// The level on a device (the GPU backend), when it runs there: `level` is then the host
+    /// copy as of the last [`SurfaceSolver::sync_host`].
+    device: Option<Box<dyn LevelDevice<T>>>,
+    /// Whether the device is ahead of `level`.
+    host_stale: bool,
+    /// The nodes the boundary reads and writes, gathered from the device.
+    gathered: GatheredNodes<T>,
     triangles: Vec<[u32; 3]>,
     nodes: usize,
     /// Position of lattice node (0, 0, 0) in the caller's frame.
@@ -125,7 +136,10 @@ impl<T: Stored> SurfaceSolver<T> {
         let mut level = Level::new(dims, nu, force);
         level.init_equilibrium(|_| (0.0, free_stream));
         Ok(SurfaceSolver {
+            gathered: GatheredNodes::new(dims, force),
             level,
+            device: None,
+            host_stale: false,
             triangles,
             nodes,
             origin,
@@ -249,12 +263,14 @@ impl<T: Stored> SurfaceSolver<T> {
         &self.triangles
     }
 
-    /// The fluid level.
+    /// The fluid level (on a device: its host copy as of the last
+    /// [`SurfaceSolver::sync_host`]).
     pub fn level(&self) -> &Level<T> {
         &self.level
     }
 
-    /// The fluid level, mutable (initial conditions in tests).
+    /// The fluid level, mutable (initial conditions in tests; on a device, set them before
+    /// [`SurfaceSolver::run_on`]).
     pub fn level_mut(&mut self) -> &mut Level<T> {
         &mut self.level
     }
@@ -279,6 +295,41 @@ impl<T: Stored> SurfaceSolver<T> {
     /// the sum of the returned forces).
     pub fn last_force_parts(&self) -> [[f64; 3]; 2] {
         self.force_parts
+    }
+
+    /// Runs the level on `device` from now on (the GPU backend, one level only): the level's
+    /// state is loaded onto it, and the step's bulk kernel runs there while the boundary
+    /// conditions gather and scatter the nodes they touch ([`crate::device`]).
+    pub fn run_on(&mut self, mut device: Box<dyn LevelDevice<T>>) -> Result<(), FluidError> {
+        if self.refinement.is_some() {
+            return Err(FluidError::Unsupported(format!(
+                "{} runs one grid level; this solver has two",
+                device.name()
+            )));
+        }
+        self.sync_host()?;
+        device.upload(&self.level)?;
+        self.device = Some(device);
+        self.host_stale = false;
+        Ok(())
+    }
+
+    /// Brings the host copy of a device-resident level up to date ([`SurfaceSolver::level`],
+    /// [`SurfaceSolver::state`] read it); nothing to do on the CPU.
+    pub fn sync_host(&mut self) -> Result<(), FluidError> {
+        if let (true, Some(d)) = (self.host_stale, self.device.as_deref()) {
+            d.download(&mut self.level)?;
+        }
+        self.host_stale = false;
+        Ok(())
+    }
+
+    /// Fluid steps taken.
+    pub fn steps(&self) -> u64 {
+        match self.device.as_deref() {
+            Some(d) => d.steps(),
+            None => self.level.steps(),
+        }
     }
 
     /// One fluid step with the surface at `positions` moving at `velocities` (caller's frame,
@@ -348,10 +399,11 @@ impl<T: Stored> SurfaceSolver<T> {
         }
         self.clock.lap(Stage::Links);
         // 2.2 Nodes that changed side since the last step get the new side's fluid.
+        //     On a device, the nodes the refill reads are gathered to the host and what it
+        //     writes goes back.
         self.last_refilled = match &self.previous {
-            Some(old) => refill_swept_nodes(
-                &mut self.level,
-                &RefillInputs {
+            Some(old) => {
+                let inputs = RefillInputs {
                     triangles: &self.triangles,
                     old,
                     new: &self.local,
@@ -359,10 +411,25 @@ impl<T: Stored> SurfaceSolver<T> {
                     crossings: &self.crossings,
                     scheme: self.refill,
                     exchange: self.exchange,
-                },
-                &mut self.forces,
-                &mut self.swept,
-            ),
+                };
+                find_swept_nodes(self.level.dims(), &inputs, &mut self.swept);
+                match self.device.as_deref_mut() {
+                    None => refill_nodes(&mut self.level, &inputs, &mut self.forces, &self.swept),
+                    Some(_) if self.swept.is_empty() => 0,
+                    Some(d) => {
+                        self.gathered.select(refill_stencil(&self.swept));
+                        d.gather(&mut self.gathered)?;
+                        let n = refill_nodes(
+                            &mut self.gathered,
+                            &inputs,
+                            &mut self.forces,
+                            &self.swept,
+                        );
+                        d.scatter(&self.gathered)?;
+                        n
+                    }
+                }
+            }
             None => 0,
         };
         self.ramp_weights();
@@ -381,9 +448,13 @@ impl<T: Stored> SurfaceSolver<T> {
         self.clock.restart();
         // 2.4 Collide and stream every node (periodic halo inside; with two levels the ghosts
         //     stream without colliding every second fine step).
-        match &self.refinement {
-            Some(r) => r.stream_collide_fine(&mut self.level),
-            None => self.level.stream_collide(),
+        match (&self.refinement, self.device.as_deref_mut()) {
+            (Some(r), _) => r.stream_collide_fine(&mut self.level),
+            (None, Some(d)) => {
+                d.stream_collide()?;
+                self.host_stale = true;
+            }
+            (None, None) => self.level.stream_collide(),
         }
         self.clock.lap(Stage::FineKernel);
         // 2.5 Bounce-back on cut links, momentum exchange to the surface nodes.
@@ -392,17 +463,36 @@ impl<T: Stored> SurfaceSolver<T> {
         } else {
             &[]
         };
-        let fresh = bounce_back(
-            &mut self.level,
-            &self.crossings,
-            &self.triangles,
-            velocities,
-            &mut self.forces,
-            &mut self.scratch,
-            self.exchange,
-            old,
-            &self.weights,
-        );
+        let fresh = match self.device.as_deref_mut() {
+            None => bounce_back(
+                &mut self.level,
+                &self.crossings,
+                &self.triangles,
+                velocities,
+                &mut self.forces,
+                &mut self.scratch,
+                self.exchange,
+                old,
+                &self.weights,
+            ),
+            Some(d) => {
+                self.gathered.select(bounce_stencil(&self.crossings));
+                d.gather(&mut self.gathered)?;
+                let fresh = bounce_back(
+                    &mut self.gathered,
+                    &self.crossings,
+                    &self.triangles,
+                    velocities,
+                    &mut self.forces,
+                    &mut self.scratch,
+                    self.exchange,
+                    old,
+                    &self.weights,
+                );
+                d.scatter(&self.gathered)?;
+                fresh
+            }
+        };
         self.force_parts = [refill_force, fresh];
         self.clock.lap(Stage::BounceBack);
         // 2.6 The interface after the fine kernel.
@@ -415,7 +505,8 @@ impl<T: Stored> SurfaceSolver<T> {
             None => self.previous = Some(self.local.clone()),
         }
         // 2.7 Stop on NaN or Mach > 0.3 every `check_every` steps.
-        if self.check_every > 0 && self.level.steps().is_multiple_of(self.check_every) {
+        if self.check_every > 0 && self.steps().is_multiple_of(self.check_every) {
+            self.sync_host()?;
             safety::check_flow(&self.level, "fine", Region::All)?;
             if let Some(r) = &self.refinement {
                 // The fine level holds the flow under the fine box.
@@ -464,10 +555,17 @@ impl<T: Stored> SurfaceSolver<T> {
     /// same frame (its velocities less dv from the next step on). With two levels only between
     /// coarse steps (after an even number of fine steps), where both levels are at one time.
     pub fn shift_frame(&mut self, dv: [f64; 3]) -> Result<(), FluidError> {
-        crate::refinement::shift_frame(&mut self.level, self.refinement.as_mut(), dv)
+        // On a device: through the host copy (a shift is rare, every few periods).
+        self.sync_host()?;
+        crate::refinement::shift_frame(&mut self.level, self.refinement.as_mut(), dv)?;
+        if let Some(d) = self.device.as_deref_mut() {
+            d.upload(&self.level)?;
+        }
+        Ok(())
     }
 
-    /// A checkpoint of the solver's evolving state.
+    /// A checkpoint of the solver's evolving state (on a device: of the host copy, so call
+    /// [`SurfaceSolver::sync_host`] first).
     pub fn state(&self) -> SolverState {
         SolverState {
             steps: self.level.steps(),
@@ -518,6 +616,10 @@ impl<T: Stored> SurfaceSolver<T> {
                     "number of grid levels does not match",
                 ))
             }
+        }
+        if let Some(d) = self.device.as_deref_mut() {
+            d.upload(&self.level)?;
+            self.host_stale = false;
         }
         self.previous = state.previous.clone();
         self.crossings_valid = false;

@@ -5,13 +5,15 @@
 //! crossing point's barycentric weights (seed §2.1.4; docs/method.md), and the refill of
 //! nodes the surface sweeps over between two steps.
 
+mod access;
 mod refill;
 
-pub use refill::{refill_swept_nodes, RefillInputs, Swept};
+pub use access::{GatheredNodes, LevelAccess};
+pub use refill::{
+    find_swept_nodes, refill_nodes, refill_stencil, refill_swept_nodes, RefillInputs, Swept,
+};
 
 use crate::lattice::{opposite, C, W};
-use crate::level::Level;
-use crate::real::Stored;
 use crate::surface::{is_crossing, linear, wrap, Crossing};
 use rayon::prelude::*;
 use shared::spec::MomentumExchange;
@@ -44,8 +46,8 @@ pub struct BounceScratch {
 /// summed and the new values written in crossing order on one thread, so the result is the
 /// same bit for bit whatever the thread count.
 #[allow(clippy::too_many_arguments)]
-pub fn bounce_back<T: Stored>(
-    level: &mut Level<T>,
+pub fn bounce_back<L: LevelAccess>(
+    level: &mut L,
     crossings: &[Crossing],
     triangles: &[[u32; 3]],
     velocities: &[[f64; 3]],
@@ -100,6 +102,19 @@ pub fn bounce_back<T: Stored>(
     fresh
 }
 
+/// The nodes [`bounce_back`] reads and writes: x, x + c_i and x − c_i of every crossing.
+pub fn bounce_stencil(crossings: &[Crossing]) -> impl Iterator<Item = [i64; 3]> + '_ {
+    crossings.iter().flat_map(|cr| {
+        let c = C[cr.dir as usize].map(i64::from);
+        let x = cr.node;
+        [
+            x,
+            [x[0] + c[0], x[1] + c[1], x[2] + c[2]],
+            [x[0] - c[0], x[1] - c[1], x[2] - c[2]],
+        ]
+    })
+}
+
 /// Links per parallel task of [`bounce_back`].
 const LINKS_PER_TASK: usize = 256;
 
@@ -108,8 +123,8 @@ const LINKS_PER_TASK: usize = 256;
 /// bounced value plus 1 − w times the population streamed through it (docs/method.md, "Links
 /// that appear", eq. 59); its force c_i (f_i* + f_ī) (eq. 55) is still what the fluid loses on it.
 #[inline]
-fn bounce_link<T: Stored>(
-    level: &Level<T>,
+fn bounce_link<L: LevelAccess>(
+    level: &L,
     crossings: &[Crossing],
     triangles: &[[u32; 3]],
     velocities: &[[f64; 3]],

@@ -21,10 +21,9 @@
 //! barycentric weights of the projection) is written out because it must share the sign rule
 //! of [`crate::surface::link_crossing`]: a node on the plane belongs to the normal side.
 
+use super::LevelAccess;
 use crate::collision::equilibrium;
 use crate::lattice::{C, Q};
-use crate::level::Level;
-use crate::real::Stored;
 use crate::surface::{clamp_bary, gather_by_triangle, is_crossing, linear, wrap, Crossing};
 use nalgebra::Vector3;
 use shared::spec::{MomentumExchange, Refill};
@@ -103,22 +102,39 @@ pub struct RefillInputs<'a> {
 /// test runs over the triangles in parallel; the refill itself (a few hundred nodes a step,
 /// each adding to the surface forces) stays in node order on one thread, so the result does
 /// not depend on the thread count.
-pub fn refill_swept_nodes<T: Stored>(
-    level: &mut Level<T>,
+pub fn refill_swept_nodes<L: LevelAccess>(
+    level: &mut L,
     inputs: &RefillInputs,
     forces: &mut [[f64; 3]],
     swept: &mut Vec<Swept>,
 ) -> usize {
+    find_swept_nodes(level.dims(), inputs, swept);
+    refill_nodes(level, inputs, forces, swept)
+}
+
+/// The nodes each refill of [`refill_nodes`] reads: every swept node and its 18 neighbours.
+pub fn refill_stencil(swept: &[Swept]) -> impl Iterator<Item = [i64; 3]> + '_ {
+    swept.iter().flat_map(|s| {
+        C.iter().map(move |c| {
+            [
+                s.node[0] + i64::from(c[0]),
+                s.node[1] + i64::from(c[1]),
+                s.node[2] + i64::from(c[2]),
+            ]
+        })
+    })
+}
+
+/// The sweep test of [`refill_swept_nodes`]: the nodes of a level of `dims` nodes that
+/// changed side between `inputs.old` and `inputs.new`, into `swept` (cleared first), sorted by
+/// node, each once.
+pub fn find_swept_nodes(dims: [usize; 3], inputs: &RefillInputs, swept: &mut Vec<Swept>) {
     let RefillInputs {
         triangles,
         old,
         new,
-        velocities,
-        crossings,
-        scheme,
-        exchange,
+        ..
     } = *inputs;
-    let dims = level.dims();
     gather_by_triangle(triangles.len(), &SWEPT_PARTS, swept, |t, part| {
         let tri = triangles[t];
         let [a0, b0, c0] = tri.map(|k| Vector3::from(old[k as usize]));
@@ -165,6 +181,25 @@ pub fn refill_swept_nodes<T: Stored>(
     // triangle make a total order, so an unstable, allocation-free sort is deterministic).
     swept.sort_unstable_by_key(|s| (s.key, s.triangle));
     swept.dedup_by_key(|s| s.key);
+}
+
+/// The refill of [`refill_swept_nodes`] for the nodes `swept` that [`find_swept_nodes`] found;
+/// returns how many there were.
+pub fn refill_nodes<L: LevelAccess>(
+    level: &mut L,
+    inputs: &RefillInputs,
+    forces: &mut [[f64; 3]],
+    swept: &[Swept],
+) -> usize {
+    let RefillInputs {
+        triangles,
+        velocities,
+        crossings,
+        scheme,
+        exchange,
+        ..
+    } = *inputs;
+    let dims = level.dims();
     for k in 0..swept.len() {
         let Swept {
             key,
@@ -246,8 +281,8 @@ pub fn refill_swept_nodes<T: Stored>(
 /// (link not cut, not swept itself), u = u_w + (u_1 − u_w) δ/(1 + δ) with δ the distance to
 /// the wall in units of |c_k|, ρ = ρ_1, and f_neq copied from x + c_k. `None` when no
 /// direction qualifies (the caller then takes the equilibrium).
-fn extrapolated<T: Stored>(
-    level: &Level<T>,
+fn extrapolated<L: LevelAccess>(
+    level: &L,
     crossings: &[Crossing],
     swept: &[Swept],
     s: &Swept,

@@ -54,7 +54,7 @@ pub struct GpuBenchReport {
 /// Copy probe and periodic box of `size`³ nodes in f32 and, where the device has 16-bit
 /// shaders, f16s; `reps` repetitions each, each running enough steps to take about `seconds`.
 pub fn run(size: usize, reps: usize, seconds: f64) -> Result<GpuBenchReport, GpuError> {
-    let gpu = Gpu::new()?;
+    let gpu = std::sync::Arc::new(Gpu::new()?);
     let reps = reps.max(1);
     let limit = gpu
         .limits
@@ -86,7 +86,7 @@ pub fn run(size: usize, reps: usize, seconds: f64) -> Result<GpuBenchReport, Gpu
 
 /// The periodic box of `size`³ nodes stored as `T`: median MLUPS of `reps` repetitions.
 fn periodic_box<T: GpuStored>(
-    gpu: &Gpu,
+    gpu: &std::sync::Arc<Gpu>,
     size: usize,
     reps: usize,
     seconds: f64,

@@ -2,9 +2,13 @@
 //! [`Level`], so the CPU's initialisation, moments and checks serve both backends.
 
 use super::{shader, Gpu, GpuError, GpuStored};
+use crate::boundary::GatheredNodes;
 use crate::collision::Relaxation;
+use crate::device::LevelDevice;
+use crate::error::FluidError;
 use crate::lattice::{opposite, C, Q};
 use crate::level::Level;
+use std::sync::Arc;
 use std::time::Instant;
 
 /// The uniform block of `collide.wgsl` (`Params`), laid out as WGSL lays it out.
@@ -22,24 +26,66 @@ struct Params {
 /// A periodic level of deviations on the GPU, stored as `T` (f32 or f16s), computed in f32,
 /// stepped with the AA pattern.
 #[derive(Debug)]
-pub struct GpuLevel<'g, T: GpuStored = f32> {
-    gpu: &'g Gpu,
+pub struct GpuLevel<T: GpuStored = f32> {
+    gpu: Arc<Gpu>,
     dims: [usize; 3],
     nu: f64,
     force: [f64; 3],
     steps: u64,
     /// One buffer per direction, node x fastest.
     arrays: Vec<wgpu::Buffer>,
+    uniform: wgpu::Buffer,
     /// Even, odd.
     pipelines: [wgpu::ComputePipeline; 2],
+    gather: wgpu::ComputePipeline,
+    scatter: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
     bind: wgpu::BindGroup,
     groups: (u32, u32),
+    /// The boundary's round trip (gather, scatter): its buffers, grown as needed.
+    transfer: Transfer,
     format: std::marker::PhantomData<T>,
 }
 
-impl<'g, T: GpuStored> GpuLevel<'g, T> {
+/// Buffers of the gather and scatter kernels: (array, node) per value, the values, their
+/// count, and the host-readable copy of gathered values.
+#[derive(Debug)]
+struct Transfer {
+    capacity: u64,
+    slots: wgpu::Buffer,
+    vals: wgpu::Buffer,
+    count: wgpu::Buffer,
+    staging: wgpu::Buffer,
+}
+
+impl Transfer {
+    fn new(gpu: &Gpu, capacity: u64) -> Transfer {
+        let buffer = |label, size, usage| {
+            gpu.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size,
+                usage,
+                mapped_at_creation: false,
+            })
+        };
+        use wgpu::BufferUsages as U;
+        Transfer {
+            capacity,
+            slots: buffer("slots", 8 * capacity, U::STORAGE | U::COPY_DST),
+            vals: buffer(
+                "values",
+                4 * capacity,
+                U::STORAGE | U::COPY_DST | U::COPY_SRC,
+            ),
+            count: buffer("count", 16, U::UNIFORM | U::COPY_DST),
+            staging: buffer("gathered", 4 * capacity, U::MAP_READ | U::COPY_DST),
+        }
+    }
+}
+
+impl<T: GpuStored> GpuLevel<T> {
     /// The device copy of `level`: its populations, viscosity, force and step count.
-    pub fn from_level(gpu: &'g Gpu, level: &Level<T>) -> Result<GpuLevel<'g, T>, GpuError> {
+    pub fn from_level(gpu: &Arc<Gpu>, level: &Level<T>) -> Result<GpuLevel<T>, GpuError> {
         if T::NEEDS_F16 && !gpu.has_f16() {
             return Err(GpuError::Unsupported {
                 adapter: gpu.info.name.clone(),
@@ -57,7 +103,7 @@ impl<'g, T: GpuStored> GpuLevel<'g, T> {
         let n32 = u32::try_from(n).map_err(|_| too_many())?;
         // Buffer sizes are whole 4-byte words.
         let bytes = (T::BYTES * n).div_ceil(4) as u64 * 4;
-        gpu.check_bindings(&format!("grid {dims:?}"), bytes, Q as u32)?;
+        gpu.check_bindings(&format!("grid {dims:?}"), bytes, Q as u32 + 2)?;
         let arrays: Vec<wgpu::Buffer> = (0..Q)
             .map(|q| gpu.storage(&format!("f{q}"), bytes))
             .collect();
@@ -78,31 +124,16 @@ impl<'g, T: GpuStored> GpuLevel<'g, T> {
         });
         gpu.queue
             .write_buffer(&uniform, 0, bytemuck::bytes_of(&params));
-        // A shader the device rejects is an error to report, not a panic.
-        let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = gpu
-            .device
-            .create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some("stream_collide"),
-                source: wgpu::ShaderSource::Wgsl(shader::stream_collide::<T>().into()),
-            });
-        if let Some(e) = pollster::block_on(scope.pop()) {
-            let info = pollster::block_on(module.get_compilation_info());
-            let why: Vec<String> = info.messages.iter().map(|m| m.message.clone()).collect();
-            return Err(GpuError::Unsupported {
-                adapter: gpu.info.name.clone(),
-                what: format!(
-                    "compile the {} stream-collide shader: {}",
-                    T::NAME,
-                    if why.is_empty() {
-                        e.to_string()
-                    } else {
-                        why.join("; ")
-                    }
-                ),
-            });
-        }
-        // One explicit layout, so one bind group serves both parities' pipelines.
+        let module = gpu.compile(
+            &format!("the {} stream-collide shader", T::NAME),
+            shader::stream_collide::<T>(),
+        )?;
+        let boundary = gpu.compile(
+            &format!("the {} gather-scatter shader", T::NAME),
+            shader::gather_scatter::<T>(),
+        )?;
+        // One explicit layout, so one bind group serves every pipeline: the populations, the
+        // kernel's parameters, then the gather-scatter buffers.
         let storage = |binding: u32| wgpu::BindGroupLayoutEntry {
             binding,
             visibility: wgpu::ShaderStages::COMPUTE,
@@ -113,16 +144,27 @@ impl<'g, T: GpuStored> GpuLevel<'g, T> {
             },
             count: None,
         };
-        let mut layout_entries: Vec<wgpu::BindGroupLayoutEntry> =
-            (0..Q as u32).map(storage).collect();
-        layout_entries.push(wgpu::BindGroupLayoutEntry {
+        let uniform_at = |binding: u32| wgpu::BindGroupLayoutEntry {
             ty: wgpu::BindingType::Buffer {
                 ty: wgpu::BufferBindingType::Uniform,
                 has_dynamic_offset: false,
                 min_binding_size: None,
             },
-            ..storage(Q as u32)
+            ..storage(binding)
+        };
+        let q = Q as u32;
+        let mut layout_entries: Vec<wgpu::BindGroupLayoutEntry> = (0..q).map(storage).collect();
+        layout_entries.push(uniform_at(q));
+        layout_entries.push(wgpu::BindGroupLayoutEntry {
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Storage { read_only: true },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            ..storage(q + 1)
         });
+        layout_entries.push(storage(q + 2));
+        layout_entries.push(uniform_at(q + 3));
         let bind_layout = gpu
             .device
             .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -151,33 +193,35 @@ impl<'g, T: GpuStored> GpuLevel<'g, T> {
                 })
         };
         let pipelines = [pipeline(false), pipeline(true)];
-        let mut entries: Vec<wgpu::BindGroupEntry> = arrays
-            .iter()
-            .enumerate()
-            .map(|(q, b)| wgpu::BindGroupEntry {
-                binding: q as u32,
-                resource: b.as_entire_binding(),
-            })
-            .collect();
-        entries.push(wgpu::BindGroupEntry {
-            binding: Q as u32,
-            resource: uniform.as_entire_binding(),
-        });
-        let bind = gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("level"),
-            layout: &bind_layout,
-            entries: &entries,
-        });
+        let kernel = |entry: &str| {
+            gpu.device
+                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(entry),
+                    layout: Some(&layout),
+                    module: &boundary,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    cache: None,
+                })
+        };
+        let (gather, scatter) = (kernel("gather"), kernel("scatter"));
+        let transfer = Transfer::new(gpu, 4096);
+        let bind = bind_group(gpu, &bind_layout, &arrays, &uniform, &transfer);
         let mut out = GpuLevel {
-            gpu,
+            gpu: gpu.clone(),
             dims,
             nu: level.viscosity(),
             force: level.force(),
             steps: level.steps(),
             arrays,
+            uniform,
             pipelines,
+            gather,
+            scatter,
+            layout: bind_layout,
             bind,
             groups: gpu.groups(n as u64),
+            transfer,
             format: std::marker::PhantomData,
         };
         out.upload(level);
@@ -218,6 +262,7 @@ impl<'g, T: GpuStored> GpuLevel<'g, T> {
 
     /// Every node's f_i from `level` into the device arrays.
     fn upload(&mut self, level: &Level<T>) {
+        self.steps = level.steps();
         let n = self.dims.iter().product::<usize>();
         let mut host = vec![vec![T::default(); n]; Q];
         self.for_each_node(|x| {
@@ -251,7 +296,7 @@ impl<'g, T: GpuStored> GpuLevel<'g, T> {
 
     /// `steps` stream–collide steps, all in one submission; returns once the device is done.
     pub fn stream_collide(&mut self, steps: u64) -> Result<(), GpuError> {
-        let gpu = self.gpu;
+        let gpu = &*self.gpu;
         // Submissions of at most 256 steps, so a long run does not build one huge command list.
         let mut left = steps;
         while left > 0 {
@@ -284,9 +329,15 @@ impl<'g, T: GpuStored> GpuLevel<'g, T> {
     /// The device state as a CPU level (same viscosity, force and step count), for output,
     /// moments and comparison with the CPU kernel.
     pub fn to_level(&self) -> Result<Level<T>, GpuError> {
+        let mut level = Level::<T>::new(self.dims, self.nu, self.force);
+        self.read_into(&mut level)?;
+        Ok(level)
+    }
+
+    /// The device state into `level` (same grid), step count included.
+    fn read_into(&self, level: &mut Level<T>) -> Result<(), GpuError> {
         let refs: Vec<&wgpu::Buffer> = self.arrays.iter().collect();
         let host = self.gpu.read_bytes(&refs)?;
-        let mut level = Level::<T>::new(self.dims, self.nu, self.force);
         let zeros = vec![0.0; level.populations().raw().len()];
         level.restore(&zeros, self.steps);
         self.for_each_node(|x| {
@@ -296,6 +347,167 @@ impl<'g, T: GpuStored> GpuLevel<'g, T> {
                 level.set_value(at, T::from_bytes(&host[a], k).to_f64());
             }
         });
-        Ok(level)
+        Ok(())
+    }
+
+    /// (array, device node) of f_i at each gathered node, in the order of
+    /// [`GatheredNodes::fill`], as u32 pairs.
+    fn slots_of(&self, nodes: &[usize]) -> Vec<[u32; 2]> {
+        let [nx, ny, _] = self.dims;
+        let mut out = Vec::with_capacity(nodes.len() * Q);
+        for &k in nodes {
+            let x = [
+                (k % nx) as i64,
+                ((k / nx) % ny) as i64,
+                (k / (nx * ny)) as i64,
+            ];
+            for i in 0..Q {
+                let (a, n) = self.incoming(i, x);
+                out.push([a as u32, n as u32]);
+            }
+        }
+        out
+    }
+
+    /// Room for `count` values in the transfer buffers (the bind group follows them).
+    fn reserve(&mut self, count: u64) {
+        if count > self.transfer.capacity {
+            self.transfer = Transfer::new(&self.gpu, count.next_power_of_two());
+            self.bind = bind_group(
+                &self.gpu,
+                &self.layout,
+                &self.arrays,
+                &self.uniform,
+                &self.transfer,
+            );
+        }
+    }
+
+    /// Runs the gather or scatter kernel over `slots` (the values already in place for a
+    /// scatter); a gather's values come back.
+    fn transfer(&mut self, slots: &[[u32; 2]], write: bool) -> Result<Vec<f32>, GpuError> {
+        let count = slots.len() as u64;
+        if count == 0 {
+            return Ok(Vec::new());
+        }
+        self.reserve(count);
+        let gpu = &*self.gpu;
+        let t = &self.transfer;
+        gpu.queue
+            .write_buffer(&t.slots, 0, bytemuck::cast_slice(slots));
+        gpu.queue
+            .write_buffer(&t.count, 0, bytemuck::cast_slice(&[count as u32, 0, 0, 0]));
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_bind_group(0, &self.bind, &[]);
+            pass.set_pipeline(if write { &self.scatter } else { &self.gather });
+            let (gx, gy) = gpu.groups(count);
+            pass.dispatch_workgroups(gx, gy, 1);
+        }
+        if write {
+            gpu.queue.submit([enc.finish()]);
+            return Ok(Vec::new());
+        }
+        enc.copy_buffer_to_buffer(&t.vals, 0, &t.staging, 0, 4 * count);
+        gpu.queue.submit([enc.finish()]);
+        let bytes = gpu.map_read(&t.staging, 4 * count)?;
+        Ok(bytemuck::cast_slice(&bytes).to_vec())
+    }
+}
+
+/// The one bind group of a level's pipelines: populations, parameters, transfer buffers.
+fn bind_group(
+    gpu: &Gpu,
+    layout: &wgpu::BindGroupLayout,
+    arrays: &[wgpu::Buffer],
+    uniform: &wgpu::Buffer,
+    transfer: &Transfer,
+) -> wgpu::BindGroup {
+    let mut entries: Vec<wgpu::BindGroupEntry> = arrays
+        .iter()
+        .chain([uniform, &transfer.slots, &transfer.vals, &transfer.count])
+        .enumerate()
+        .map(|(q, b)| wgpu::BindGroupEntry {
+            binding: q as u32,
+            resource: b.as_entire_binding(),
+        })
+        .collect();
+    entries.shrink_to_fit();
+    gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("level"),
+        layout,
+        entries: &entries,
+    })
+}
+
+impl<T: GpuStored> LevelDevice<T> for GpuLevel<T> {
+    fn name(&self) -> String {
+        self.gpu.name()
+    }
+    fn steps(&self) -> u64 {
+        self.steps
+    }
+    fn stream_collide(&mut self) -> Result<(), FluidError> {
+        // Queued only: the gather that follows waits for it.
+        let gpu = &*self.gpu;
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_bind_group(0, &self.bind, &[]);
+            pass.set_pipeline(&self.pipelines[usize::from(self.steps % 2 == 1)]);
+            pass.dispatch_workgroups(self.groups.0, self.groups.1, 1);
+        }
+        gpu.queue.submit([enc.finish()]);
+        self.steps += 1;
+        Ok(())
+    }
+    fn gather(&mut self, nodes: &mut GatheredNodes<T>) -> Result<(), FluidError> {
+        let slots = self.slots_of(nodes.nodes());
+        let vals = self.transfer(&slots, false)?;
+        nodes.fill(vals.iter().map(|&v| f64::from(v)));
+        Ok(())
+    }
+    fn scatter(&mut self, nodes: &GatheredNodes<T>) -> Result<(), FluidError> {
+        let mut slots = Vec::new();
+        let mut vals = Vec::new();
+        let [nx, ny, _] = self.dims;
+        for (k, i, v) in nodes.written() {
+            let x = [
+                (k % nx) as i64,
+                ((k / nx) % ny) as i64,
+                (k / (nx * ny)) as i64,
+            ];
+            let (a, n) = self.incoming(i, x);
+            slots.push([a as u32, n as u32]);
+            // Exact: `v` is already rounded to `T`, which f32 holds.
+            vals.push(v as f32);
+        }
+        if slots.is_empty() {
+            return Ok(());
+        }
+        self.reserve(slots.len() as u64);
+        self.gpu
+            .queue
+            .write_buffer(&self.transfer.vals, 0, bytemuck::cast_slice(&vals));
+        self.transfer(&slots, true)?;
+        Ok(())
+    }
+    fn download(&self, level: &mut Level<T>) -> Result<(), FluidError> {
+        Ok(self.read_into(level)?)
+    }
+    fn upload(&mut self, level: &Level<T>) -> Result<(), FluidError> {
+        if level.dims() != self.dims {
+            return Err(FluidError::input(
+                "GPU level",
+                format!(
+                    "grid {:?} cannot load a level of {:?}",
+                    self.dims,
+                    level.dims()
+                ),
+            ));
+        }
+        GpuLevel::upload(self, level);
+        Ok(())
     }
 }

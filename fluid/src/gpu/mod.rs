@@ -65,6 +65,12 @@ pub enum GpuError {
     Readback(String),
 }
 
+impl From<GpuError> for crate::FluidError {
+    fn from(e: GpuError) -> Self {
+        crate::FluidError::Device(e.to_string())
+    }
+}
+
 /// An open GPU device and its queue.
 #[derive(Debug)]
 pub struct Gpu {
@@ -200,23 +206,56 @@ impl Gpu {
             let mut enc = self.device.create_command_encoder(&Default::default());
             enc.copy_buffer_to_buffer(b, 0, &staging, 0, b.size());
             self.queue.submit([enc.finish()]);
-            let (tx, rx) = std::sync::mpsc::channel();
-            staging
-                .slice(..)
-                .map_async(wgpu::MapMode::Read, move |r| drop(tx.send(r)));
-            self.wait()?;
-            rx.recv()
-                .map_err(|e| GpuError::Readback(e.to_string()))?
-                .map_err(|e| GpuError::Readback(e.to_string()))?;
-            let view = staging
-                .slice(..)
-                .get_mapped_range()
-                .map_err(|e| GpuError::Readback(e.to_string()))?;
-            out.push(view.to_vec());
-            drop(view);
-            staging.unmap();
+            out.push(self.map_read(&staging, b.size())?);
         }
         Ok(out)
+    }
+
+    /// The first `bytes` of a host-readable buffer once the queue is done with it (the
+    /// buffer is unmapped again).
+    fn map_read(&self, staging: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>, GpuError> {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let slice = staging.slice(..bytes);
+        slice.map_async(wgpu::MapMode::Read, move |r| drop(tx.send(r)));
+        self.wait()?;
+        rx.recv()
+            .map_err(|e| GpuError::Readback(e.to_string()))?
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let view = slice
+            .get_mapped_range()
+            .map_err(|e| GpuError::Readback(e.to_string()))?;
+        let out = view.to_vec();
+        drop(view);
+        staging.unmap();
+        Ok(out)
+    }
+
+    /// A shader module from WGSL `source`; a shader the device rejects is an error naming
+    /// `what`, not a panic.
+    fn compile(&self, what: &str, source: String) -> Result<wgpu::ShaderModule, GpuError> {
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = self
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(what),
+                source: wgpu::ShaderSource::Wgsl(source.into()),
+            });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            let info = pollster::block_on(module.get_compilation_info());
+            let why: Vec<String> = info.messages.iter().map(|m| m.message.clone()).collect();
+            return Err(GpuError::Unsupported {
+                adapter: self.info.name.clone(),
+                what: format!(
+                    "compile {what}: {}",
+                    if why.is_empty() {
+                        e.to_string()
+                    } else {
+                        why.join("; ")
+                    }
+                ),
+            });
+        }
+        Ok(module)
     }
 
     /// The device's copy bandwidth, B/s: a kernel copying `bytes` between two buffers,

@@ -102,3 +102,55 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     s.push_str("    }\n}\n");
     s
 }
+
+/// The gather and scatter kernels of the boundary's host round trip ([`crate::device`]):
+/// thread k moves one population between array `slots[k].x` at node `slots[k].y` and
+/// `vals[k]` (f32, exact for every stored format), for k < `count.x`. `gather` reads the
+/// arrays, `scatter` writes them; the bindings follow the stream–collide kernel's (one bind
+/// group serves all three).
+pub fn gather_scatter<T: GpuStored>() -> String {
+    let mut s = String::new();
+    if T::NEEDS_F16 {
+        s.push_str("enable f16;\n");
+    }
+    for q in 0..Q {
+        writeln!(
+            s,
+            "@group(0) @binding({q}) var<storage, read_write> pop{q}: array<{}>;",
+            T::WGSL
+        )
+        .unwrap();
+    }
+    let (slots, vals, count) = (Q + 1, Q + 2, Q + 3);
+    writeln!(
+        s,
+        "@group(0) @binding({slots}) var<storage, read> slots: array<vec2<u32>>;\n\
+         @group(0) @binding({vals}) var<storage, read_write> vals: array<f32>;\n\
+         @group(0) @binding({count}) var<uniform> count: vec4<u32>;"
+    )
+    .unwrap();
+    for (name, write) in [("gather", false), ("scatter", true)] {
+        writeln!(
+            s,
+            "\n@compute @workgroup_size(128)\n\
+             fn {name}(@builtin(workgroup_id) wid: vec3<u32>, \
+             @builtin(local_invocation_index) lid: u32, \
+             @builtin(num_workgroups) nwg: vec3<u32>) {{\n\
+             \x20   let k = (wid.y * nwg.x + wid.x) * 128u + lid;\n\
+             \x20   if (k >= count.x) {{\n        return;\n    }}\n\
+             \x20   let s = slots[k];\n\
+             \x20   switch s.x {{"
+        )
+        .unwrap();
+        for q in 0..Q {
+            let body = if write {
+                format!("pop{q}[s.y] = {};", T::wgsl_store("vals[k]"))
+            } else {
+                format!("vals[k] = {};", T::wgsl_load(&format!("pop{q}[s.y]")))
+            };
+            writeln!(s, "        case {q}u: {{ {body} }}").unwrap();
+        }
+        s.push_str("        default: {}\n    }\n}\n");
+    }
+    s
+}

@@ -8,11 +8,11 @@ use fluid::solver::{LevelConfig, SurfaceSolver};
 use fluid::surface::mesh;
 
 /// Lower plate height (fraction 0.3 off the lattice) and the gap below it.
-const Z_LOW: f64 = 3.3;
+pub(crate) const Z_LOW: f64 = 3.3;
 /// Lower plate height on a node plane (nodes sit at whole numbers here).
 const Z_ON_NODES: f64 = 3.0;
 
-struct Channel {
+pub(crate) struct Channel {
     /// Node heights inside the channel and their velocities u_x.
     z: Vec<f64>,
     u: Vec<f64>,
@@ -21,6 +21,19 @@ struct Channel {
 /// Runs the two-plate channel of width `h`, lower plate at `z_low`, to steady state. `force`
 /// drives Poiseuille flow, `wall_speed` moves the upper plate in x (Couette).
 fn run_channel<T: Stored>(z_low: f64, h: f64, nu: f64, force: f64, wall_speed: f64) -> Channel {
+    run_channel_on::<T>(z_low, h, nu, force, wall_speed, |_| {})
+}
+
+/// [`run_channel`] with `prepare` applied to the solver before the first step (the GPU tests
+/// move it onto the device there).
+pub(crate) fn run_channel_on<T: Stored>(
+    z_low: f64,
+    h: f64,
+    nu: f64,
+    force: f64,
+    wall_speed: f64,
+    prepare: impl FnOnce(&mut SurfaceSolver<T>),
+) -> Channel {
     let (nx, ny) = (2usize, 2usize);
     let nz = (h + 8.0) as usize;
     let z_high = z_low + h;
@@ -65,18 +78,20 @@ fn run_channel<T: Stored>(z_low: f64, h: f64, nu: f64, force: f64, wall_speed: f
         n,
     )
     .unwrap();
-    let profile = |s: &SurfaceSolver<T>| -> Vec<f64> {
+    prepare(&mut s);
+    let profile = |s: &mut SurfaceSolver<T>| -> Vec<f64> {
+        s.sync_host().unwrap();
         (0..nz)
             .map(|z| s.level().node_moments([0, 0, z as i64]).1[0])
             .collect()
     };
-    let mut last = profile(&s);
+    let mut last = profile(&mut s);
     // Steady when a further 500 steps change no velocity by more than 1e-9 of the peak.
     for _ in 0..200 {
         for _ in 0..500 {
             s.step(&verts, &vel).unwrap();
         }
-        let now = profile(&s);
+        let now = profile(&mut s);
         let peak = now.iter().fold(0.0f64, |a, b| a.max(b.abs()));
         let change = now
             .iter()
@@ -119,9 +134,18 @@ fn poiseuille_error(z_low: f64, h: f64) -> f64 {
 
 /// [`poiseuille_error`] in storage `T`, with the profile.
 fn poiseuille_error_in<T: Stored>(z_low: f64, h: f64) -> (f64, Channel) {
+    poiseuille_error_on::<T>(z_low, h, |_| {})
+}
+
+/// [`poiseuille_error_in`] with `prepare` applied to the solver before the first step.
+pub(crate) fn poiseuille_error_on<T: Stored>(
+    z_low: f64,
+    h: f64,
+    prepare: impl FnOnce(&mut SurfaceSolver<T>),
+) -> (f64, Channel) {
     let nu = 0.1;
     let force = 8.0 * nu * 0.01 / (h * h);
-    let c = run_channel::<T>(z_low, h, nu, force, 0.0);
+    let c = run_channel_on::<T>(z_low, h, nu, force, 0.0, prepare);
     let e = l2(&c, |z| force / (2.0 * nu) * (z - z_low) * (z_low + h - z));
     (e, c)
 }

@@ -11,13 +11,16 @@ use fluid::gpu::{Gpu, GpuLevel, GpuStored};
 use fluid::kernel::reference::ReferenceLattice;
 use fluid::lattice::{Q, W};
 use fluid::level::Level;
+use fluid::solver::SurfaceSolver;
+use fluid::surface::mesh;
+use std::sync::Arc;
 
 /// The device, or `None` (with a note) where there is none and this is not CI.
-fn device() -> Option<Gpu> {
+fn device() -> Option<Arc<Gpu>> {
     match Gpu::new() {
         Ok(g) => {
             println!("GPU: {}", g.name());
-            Some(g)
+            Some(Arc::new(g))
         }
         Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => {
             panic!("CI=true but no GPU adapter: {e}")
@@ -147,7 +150,7 @@ fn gpu_kernel_conserves_mass() {
 }
 
 /// The Taylor–Green decay of taylor_green.rs run on the device, stored as `T`: fitted ν.
-fn gpu_fitted_viscosity<T: GpuStored>(gpu: &Gpu, tau: f64) -> f64 {
+fn gpu_fitted_viscosity<T: GpuStored>(gpu: &Arc<Gpu>, tau: f64) -> f64 {
     let (start, decay) = taylor_green_start::<T>(tau, 0.01);
     let mut on_gpu = GpuLevel::from_level(gpu, &start).unwrap();
     decay.fitted_viscosity_of(
@@ -280,4 +283,103 @@ fn gpu_bench_reports_the_copy_bandwidth_and_the_box() {
         (fraction - want).abs() <= 1e-9 * want,
         "{fraction} vs {want}"
     );
+}
+
+/// Moves `solver` onto the device.
+fn on_device<T: GpuStored>(gpu: &Arc<Gpu>, solver: &mut SurfaceSolver<T>) {
+    let device = GpuLevel::from_level(gpu, solver.level()).unwrap();
+    solver.run_on(Box::new(device)).unwrap();
+}
+
+/// Issue 13: Poiseuille flow between the off-lattice plates of channel.rs (q = 0.3 / 0.7) on
+/// the device, the surface's bounce-back gathered to the host and scattered back: L2 < 1 % at
+/// width 20, as on the CPU.
+#[test]
+fn gpu_poiseuille_between_off_lattice_plates() {
+    let Some(gpu) = device() else { return };
+    let (e, _) = crate::channel::poiseuille_error_on::<f32>(crate::channel::Z_LOW, 20.0, |s| {
+        on_device(&gpu, s)
+    });
+    println!("GPU Poiseuille width 20: L2 error {e:.4e}");
+    assert!(e < 0.01, "L2 = {e}");
+}
+
+/// Issue 13: a plate plunging through a stream (cut links that appear and vanish, refilled
+/// nodes, the link ramp) on the device and on the CPU, f32: the total force on the plate
+/// agrees within 1e-4 of its size at every one of 200 steps. The boundary runs the same host
+/// code on the same stored values; what differs is the bulk kernel's f32 arithmetic (fused
+/// or not), ~1e-7 of a population per step.
+#[test]
+fn gpu_moving_plate_force_matches_the_cpu() {
+    let Some(gpu) = device() else { return };
+    let (rest, tris) = mesh::rectangle([12.3, 9.1, 12.2], [8.0, 0.0, 0.0], [0.0, 6.0, 0.0], 4, 3);
+    let n = rest.len();
+    let build = || {
+        crate::common::solver_in_stream::<f32>(
+            [32, 24, 24],
+            [0.0; 3],
+            0.02,
+            [0.01, 0.0, 0.0],
+            tris.clone(),
+            n,
+        )
+    };
+    let mut cpu = build();
+    let mut gpu_solver = build();
+    on_device(&gpu, &mut gpu_solver);
+    let total = |f: &[[f64; 3]]| {
+        f.iter()
+            .fold([0.0; 3], |a, v| [a[0] + v[0], a[1] + v[1], a[2] + v[2]])
+    };
+    let (mut worst, mut refilled) = (0.0f64, 0);
+    let w = 2.0 * std::f64::consts::PI / 80.0;
+    for k in 0..200 {
+        let t = k as f64;
+        let pos: Vec<[f64; 3]> = rest
+            .iter()
+            .map(|p| {
+                [
+                    p[0],
+                    p[1],
+                    p[2] + 1.5 * (w * t).cos() + 0.02 * p[0] * (w * t).sin(),
+                ]
+            })
+            .collect();
+        let vel: Vec<[f64; 3]> = rest
+            .iter()
+            .map(|p| {
+                [
+                    0.0,
+                    0.0,
+                    -1.5 * w * (w * t).sin() + 0.02 * w * p[0] * (w * t).cos(),
+                ]
+            })
+            .collect();
+        let a = total(cpu.step(&pos, &vel).unwrap());
+        let b = total(gpu_solver.step(&pos, &vel).unwrap());
+        refilled += cpu.last_refilled();
+        assert_eq!(cpu.last_refilled(), gpu_solver.last_refilled(), "step {k}");
+        let size = a.iter().map(|v| v * v).sum::<f64>().sqrt();
+        let diff = (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt();
+        worst = worst.max(diff / size);
+    }
+    println!("GPU vs CPU plunging plate: worst relative force difference {worst:.2e} over 200 steps, {refilled} refills");
+    assert!(refilled > 0, "the test should sweep nodes");
+    assert!(worst <= 1e-4, "{worst:e}");
+    // And the whole field after 200 steps.
+    gpu_solver.sync_host().unwrap();
+    let (ra, ua) = cpu.level().macroscopic();
+    let (rb, ub) = gpu_solver.level().macroscopic();
+    let du = ua
+        .iter()
+        .zip(&ub)
+        .map(|(a, b)| (0..3).map(|i| (a[i] - b[i]).abs()).fold(0.0, f64::max))
+        .fold(0.0, f64::max);
+    let drho = ra
+        .iter()
+        .zip(&rb)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    println!("after 200 steps: max |Δu| {du:.2e}, max |Δρ| {drho:.2e}");
+    assert!(du < 1e-5 && drho < 1e-5, "{du:e} {drho:e}");
 }
