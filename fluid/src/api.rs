@@ -66,18 +66,18 @@ impl FieldSnapshot {
     }
 }
 
-/// Why a spec with `fluid.backend = "gpu"` cannot run through [`FluidSolver`] in this build.
-fn gpu_refusal() -> &'static str {
-    if cfg!(feature = "gpu") {
-        "fluid.backend = \"gpu\": the GPU backend runs the bulk kernel of a periodic box \
-         (`fluid bench --backend gpu`) but not yet the moving surface (bounce-back, momentum \
-         exchange, refill) that `fluid run`, `fluid slave` and the coordinator need; use \
-         fluid.backend = \"cpu\""
-    } else {
-        "fluid.backend = \"gpu\": this fluid was built without the GPU backend; build it with \
-         `cargo build --release --features fluid/gpu` (and the GPU backend does not yet run \
-         the moving surface that `fluid run` and the coordinator need)"
-    }
+/// Why a spec with `fluid.backend = "gpu"` cannot run in a build without the GPU backend.
+#[cfg(not(feature = "gpu"))]
+const NO_GPU_BUILD: &str = "fluid.backend = \"gpu\": this fluid was built without the GPU \
+     backend; build it with `cargo build --release --features fluid/gpu`, or use \
+     fluid.backend = \"cpu\"";
+
+/// Moves a freshly built single-level solver onto the first GPU adapter.
+#[cfg(feature = "gpu")]
+fn onto_gpu<T: crate::gpu::GpuStored>(s: &mut SurfaceSolver<T>) -> Result<(), FluidError> {
+    let gpu = std::sync::Arc::new(crate::gpu::Gpu::new()?);
+    let level = crate::gpu::GpuLevel::from_level(&gpu, s.level())?;
+    s.run_on(Box::new(level))
 }
 
 macro_rules! both {
@@ -103,8 +103,10 @@ impl FluidSolver {
         node_count: usize,
     ) -> Result<Self, FluidError> {
         let f = &spec.fluid;
-        if f.backend == shared::spec::Backend::Gpu {
-            return Err(FluidError::Unsupported(gpu_refusal().into()));
+        let on_gpu = f.backend == shared::spec::Backend::Gpu;
+        #[cfg(not(feature = "gpu"))]
+        if on_gpu {
+            return Err(FluidError::Unsupported(NO_GPU_BUILD.into()));
         }
         let config = LevelConfig {
             dims: f.fine_cells,
@@ -136,6 +138,20 @@ impl FluidSolver {
         if f.levels == 2 {
             let offset = f.fine_offset.map(|o| o as usize);
             both!(&mut solver, s => s.add_coarse_level(f.coarse_cells, offset, f.free_stream, config.memory_limit))?;
+        }
+        // The spec allows the GPU with one level and f32 or f16s storage only.
+        #[cfg(feature = "gpu")]
+        if on_gpu {
+            match &mut solver {
+                FluidSolver::F32(s) => onto_gpu(s)?,
+                FluidSolver::F16s(s) => onto_gpu(s)?,
+                _ => {
+                    return Err(FluidError::Unsupported(format!(
+                        "fluid.backend = \"gpu\" with fluid.precision = \"{}\"",
+                        f.precision.as_str()
+                    )))
+                }
+            }
         }
         Ok(solver)
     }
@@ -182,12 +198,15 @@ impl FluidSolver {
 
     /// Fine steps taken.
     pub fn steps(&self) -> u64 {
-        both!(self, s => s.level().steps())
+        both!(self, s => s.steps())
     }
 
-    /// Checkpoint of the evolving state.
-    pub fn state(&self) -> SolverState {
-        both!(self, s => s.state())
+    /// Checkpoint of the evolving state (on the GPU: read back first).
+    pub fn state(&mut self) -> Result<SolverState, FluidError> {
+        both!(self, s => {
+            s.sync_host()?;
+            Ok(s.state())
+        })
     }
 
     /// Restores a checkpoint taken from a solver built from the same spec and surface.
@@ -195,9 +214,12 @@ impl FluidSolver {
         both!(self, s => s.restore(state))
     }
 
-    /// Fine-level fields for output.
-    pub fn fine_fields(&self) -> FieldSnapshot {
-        both!(self, s => snapshot(s.level().dims(), s.level().macroscopic(), s.origin(), 1.0))
+    /// Fine-level fields for output (on the GPU: read back first).
+    pub fn fine_fields(&mut self) -> Result<FieldSnapshot, FluidError> {
+        both!(self, s => {
+            s.sync_host()?;
+            Ok(snapshot(s.level().dims(), s.level().macroscopic(), s.origin(), 1.0))
+        })
     }
 
     /// Coarse-level fields for output (two-level grids only). Coarse node i sits at 2i + 1.
@@ -219,9 +241,10 @@ impl FluidSolver {
     /// (momentum, largest |u|) of the whole fluid, one parallel sweep per level
     /// ([`crate::moments`]). With two levels the momentum is the fine level's active nodes
     /// plus 8 × the coarse nodes outside the fine box (a coarse node holds 8 fine volumes;
-    /// velocities and densities are the same in both units).
-    pub fn field_moments(&self) -> ([f64; 3], f64) {
-        both!(self, s => match s.refinement() {
+    /// velocities and densities are the same in both units). On the GPU the level is read
+    /// back first (a device-side reduction is still to come).
+    pub fn field_moments(&mut self) -> Result<([f64; 3], f64), FluidError> {
+        both!(self, s => { s.sync_host()?; Ok(match s.refinement() {
             None => {
                 let f = s.level().field_stats(Region::All);
                 (f.momentum, f.max_speed)
@@ -234,21 +257,25 @@ impl FluidSolver {
                     f.max_speed.max(c.max_speed),
                 )
             }
-        })
+        })})
     }
 
     /// Mean velocity over the z = 0 plane of the outermost level (the far field: with the body
     /// near the box's mid-height, the periodic z boundary is the farthest plane from it).
-    pub fn far_field_velocity(&self) -> [f64; 3] {
+    /// On the GPU only that plane's nodes come back.
+    pub fn far_field_velocity(&mut self) -> Result<[f64; 3], FluidError> {
         both!(self, s => match s.refinement() {
-            None => s.level().plane_mean_velocity(0),
-            Some(r) => r.coarse().plane_mean_velocity(0),
+            None => s.plane_mean_velocity(0),
+            Some(r) => Ok(r.coarse().plane_mean_velocity(0)),
         })
     }
 
-    /// Total fluid mass on the fine level.
-    pub fn total_mass(&self) -> f64 {
-        both!(self, s => s.level().total_mass())
+    /// Total fluid mass on the fine level (on the GPU: read back first).
+    pub fn total_mass(&mut self) -> Result<f64, FluidError> {
+        both!(self, s => {
+            s.sync_host()?;
+            Ok(s.level().total_mass())
+        })
     }
 }
 

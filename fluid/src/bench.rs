@@ -244,9 +244,9 @@ impl Timed for TwoLevelPlate {
                 .step(&p.pos, &p.vel)
                 .expect("bench run stays stable");
             let sweep = Instant::now();
-            std::hint::black_box(self.solver.far_field_velocity());
+            std::hint::black_box(self.solver.far_field_velocity().expect("CPU level"));
             if self.solver.steps().is_multiple_of(self.output_interval) {
-                std::hint::black_box(self.solver.field_moments());
+                std::hint::black_box(self.solver.field_moments().expect("CPU level"));
             }
             if let Some(s) = &mut self.sweeps {
                 *s += sweep.elapsed().as_secs_f64();

@@ -190,7 +190,7 @@ fn run_into(
 
 #[allow(clippy::too_many_arguments)]
 fn write_snapshot(
-    solver: &FluidSolver,
+    solver: &mut FluidSolver,
     pos: &[[f64; 3]],
     triangles: &[[u32; 3]],
     forces: &[[f64; 3]],
@@ -200,7 +200,7 @@ fn write_snapshot(
     fluid_pvd: &mut PvdCollection,
     surface_pvd: &mut PvdCollection,
 ) -> Result<(), RunError> {
-    let snap = solver.fine_fields();
+    let snap = solver.fine_fields()?;
     let vti = format!("fluid_{step:06}.vti");
     vtk::write_vti(&dir.join(&vti), &snap.to_image())?;
     fluid_pvd.push(step as f64, 1, vti);

@@ -18,6 +18,7 @@
 //! plane average, is measured every step.
 
 use crate::api::FluidSolver;
+use crate::error::FluidError;
 use crate::output::vtk::{self, ArrayData, DataArray, PolyData};
 use shared::protocol::{diag, DIAGNOSTIC_SLOTS};
 use shared::slave::{Role, SetUpReply, Slave, SlaveError, StepInput, StepOutput, SurfaceMesh};
@@ -73,15 +74,19 @@ impl FluidSlave {
         self.placement
     }
 
-    fn write_snapshot(&self, step: u64, forces: &[[f64; 3]]) -> Result<(), SlaveError> {
-        let (Some(dir), Some(solver)) = (&self.out_dir, &self.solver) else {
+    fn write_snapshot(&mut self, step: u64, forces: &[[f64; 3]]) -> Result<(), SlaveError> {
+        let (Some(dir), Some(solver)) = (&self.out_dir, &mut self.solver) else {
             return Ok(());
         };
         let err = |e: vtk::VtkWriteError| SlaveError::Numerical {
             step,
             message: format!("writing a field snapshot into {}: {e}", dir.display()),
         };
-        let mut levels = vec![("fluid", solver.fine_fields())];
+        let fine = solver.fine_fields().map_err(|e| SlaveError::Numerical {
+            step,
+            message: e.to_string(),
+        })?;
+        let mut levels = vec![("fluid", fine)];
         if let Some(c) = solver.coarse_fields() {
             levels.push(("coarse", c));
         }
@@ -108,11 +113,19 @@ impl FluidSlave {
 
 /// (momentum, max |u|) when `field`, and the far-field velocity ([`FluidSolver::field_moments`],
 /// [`FluidSolver::far_field_velocity`]).
-fn diagnostics(solver: &FluidSolver, field: bool) -> (Option<([f64; 3], f64)>, [f64; 3]) {
-    (
-        field.then(|| solver.field_moments()),
-        solver.far_field_velocity(),
-    )
+/// (momentum, largest |u|) of the whole fluid.
+type FieldMoments = ([f64; 3], f64);
+
+fn diagnostics(
+    solver: &mut FluidSolver,
+    field: bool,
+) -> Result<(Option<FieldMoments>, [f64; 3]), FluidError> {
+    let moments = if field {
+        Some(solver.field_moments()?)
+    } else {
+        None
+    };
+    Ok((moments, solver.far_field_velocity()?))
 }
 
 impl Slave for FluidSlave {
@@ -132,7 +145,8 @@ impl Slave for FluidSlave {
         self.positions = vec![[0.0; 3]; n];
         self.velocities = vec![[0.0; 3]; n];
         self.solver = Some(solver);
-        let (m, _) = diagnostics(self.solver.as_ref().expect("just built"), true);
+        let (m, _) = diagnostics(self.solver.as_mut().expect("just built"), true)
+            .map_err(|e| SlaveError::BadInput(e.to_string()))?;
         if let Some((p, u)) = m {
             self.held = Held {
                 momentum: p,
@@ -214,7 +228,10 @@ impl Slave for FluidSlave {
         }
         let done = input.step + 1;
         let field = done.is_multiple_of(self.spec.run.output_interval) || input.step == 0;
-        let (m, far) = diagnostics(solver, field);
+        let (m, far) = diagnostics(solver, field).map_err(|e| SlaveError::Numerical {
+            step: input.step,
+            message: e.to_string(),
+        })?;
         if let Some((p, u)) = m {
             self.held = Held {
                 momentum: p,
@@ -245,10 +262,13 @@ impl Slave for FluidSlave {
     fn get_state(&mut self) -> Result<Vec<u8>, SlaveError> {
         let solver = self
             .solver
-            .as_ref()
+            .as_mut()
             .ok_or_else(|| SlaveError::State("get_state before set_up".into()))?;
+        let state = solver
+            .state()
+            .map_err(|e| SlaveError::State(e.to_string()))?;
         bincode::serde::encode_to_vec(
-            (solver.state(), self.held.momentum, self.held.max_mach),
+            (state, self.held.momentum, self.held.max_mach),
             bincode::config::standard(),
         )
         .map_err(|e| SlaveError::State(e.to_string()))
@@ -288,7 +308,9 @@ impl Slave for FluidSlave {
         solver.shift_frame(dv).map_err(|e| {
             SlaveError::BadInput(format!("frame shift after step {steps_done}: {e}"))
         })?;
-        if let (Some((p, u)), _) = diagnostics(solver, true) {
+        if let (Some((p, u)), _) = diagnostics(solver, true)
+            .map_err(|e| SlaveError::BadInput(format!("after the frame shift: {e}")))?
+        {
             self.held = Held {
                 momentum: p,
                 max_mach: u * 3f64.sqrt(),

@@ -324,6 +324,26 @@ impl<T: Stored> SurfaceSolver<T> {
         Ok(())
     }
 
+    /// Mean velocity u = (j + F/2)/ρ over the plane z of the level ([`Level::plane_mean_velocity`]);
+    /// on a device only that plane's nodes are gathered.
+    pub fn plane_mean_velocity(&mut self, z: usize) -> Result<[f64; 3], FluidError> {
+        let Some(d) = self.device.as_deref_mut().filter(|_| self.host_stale) else {
+            return Ok(self.level.plane_mean_velocity(z));
+        };
+        let [nx, ny, _] = self.level.dims();
+        let plane = (0..ny).flat_map(|y| (0..nx).map(move |x| [x as i64, y as i64, z as i64]));
+        self.gathered.select(plane.clone());
+        d.gather(&mut self.gathered)?;
+        let mut sum = [0.0; 3];
+        for x in plane {
+            let (_, u) = crate::boundary::LevelAccess::node_moments(&self.gathered, x);
+            for a in 0..3 {
+                sum[a] += u[a];
+            }
+        }
+        Ok(sum.map(|v| v / (nx * ny) as f64))
+    }
+
     /// Fluid steps taken.
     pub fn steps(&self) -> u64 {
         match self.device.as_deref() {

@@ -628,3 +628,54 @@ fn held_plate_phase_lag_in_16_bit_storage_is_that_of_f32() {
         );
     }
 }
+
+/// Issue 13: the coupled free swimmer of [`SMALL`] (f32, one level) with the fluid on the GPU
+/// backend swims like the CPU backend: U/U0 of each of 2 periods within 0.5 % (the frame
+/// shift after period 1 included). The GPU fluid steps the same boundary code on the same
+/// stored values; only the bulk kernel's f32 arithmetic differs (fluid/tests/validation/gpu.rs).
+/// Skipped, with a note, where the fluid was built without `--features fluid/gpu` or there
+/// is no adapter, except under `CI=true`, where CI installs lavapipe and builds the feature.
+#[test]
+fn gpu_backend_swims_like_the_cpu() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |backend: &str| {
+        let out = dir.path().join(backend);
+        let extra = [
+            "fluid.precision=\"f32\"",
+            &format!("fluid.backend=\"{backend}\""),
+            "run.periods=2.0",
+        ];
+        let mut a = run_args(&out, SMALL, &extra);
+        a.push("--in-process".into());
+        let o = coordinator(&a);
+        if !o.status.success() {
+            return Err(stderr_of(&o));
+        }
+        let s: serde_json::Value =
+            serde_json::from_slice(&read(&out.join("summary.json"))).unwrap();
+        Ok(s["per_period"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| p["U_over_U0"].as_f64().unwrap())
+            .collect::<Vec<_>>())
+    };
+    let gpu = match run("gpu") {
+        Ok(u) => u,
+        Err(e) if std::env::var("CI").is_ok_and(|v| v == "true") => {
+            panic!("CI=true but the GPU run failed: {e}")
+        }
+        Err(e) if e.contains("without the GPU backend") || e.contains("no GPU adapter") => {
+            eprintln!("skipping the GPU coupled run: {e}");
+            return;
+        }
+        Err(e) => panic!("GPU run failed: {e}"),
+    };
+    let cpu = run("cpu").unwrap();
+    assert_eq!(cpu.len(), 2);
+    for (k, (c, g)) in cpu.iter().zip(&gpu).enumerate() {
+        let rel = (g - c).abs() / c.abs();
+        eprintln!("period {k}: U/U0 CPU {c:.6}, GPU {g:.6}, relative difference {rel:.2e}");
+        assert!(rel <= 5e-3, "period {k}: CPU {c}, GPU {g}");
+    }
+}

@@ -104,7 +104,7 @@ fn bad_inputs_exit_2_naming_the_field() {
         ],
         "body force with two grid levels",
     );
-    // The GPU backend does not run moving surfaces yet (and may not be built in).
+    // The GPU backend runs one grid level only (and may not be built in).
     assert_bad(
         &["--set", "fluid.backend=\"gpu\""],
         "fluid.backend = \"gpu\"",

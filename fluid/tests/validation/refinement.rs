@@ -189,7 +189,7 @@ fn a_gently_plunging_plate_at_low_viscosity_drives_no_interface_mode() {
         body.state_at(step as f64, &mut pos, &mut vel);
         solver.step(&pos, &vel).unwrap();
         if (step + 1) % 3200 == 0 {
-            largest.push(solver.field_moments().1);
+            largest.push(solver.field_moments().unwrap().1);
         }
     }
     println!("largest |u| every 3200 steps: {largest:?} (plate speed ω A = {plate_speed:.5})");

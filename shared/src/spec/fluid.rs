@@ -423,11 +423,14 @@ impl FluidSpec {
                     .to_string(),
             ));
         }
-        if self.backend == Backend::Gpu && self.precision != Precision::F32 {
+        if self.backend == Backend::Gpu
+            && !matches!(self.precision, Precision::F32 | Precision::F16s)
+        {
             return Err(SpecError::invalid(
                 "fluid.backend",
                 format!(
-                    "\"gpu\" stores f32 for now, got fluid.precision = \"{}\"",
+                    "\"gpu\" stores f32 or f16s (f64 and f16c are on the CPU only), got \
+                     fluid.precision = \"{}\"",
                     self.precision.as_str()
                 ),
             ));
