@@ -171,15 +171,15 @@ impl<T: Stored> Timed for PeriodicBox<T> {
 
 /// The rigid plunge of [`PrescribedBody`], started a quarter period in (fastest plunge, so
 /// the plate sweeps nodes from the first step).
-struct Plunge {
+pub(crate) struct Plunge {
     body: PrescribedBody,
     t: f64,
-    pos: Vec<[f64; 3]>,
-    vel: Vec<[f64; 3]>,
+    pub(crate) pos: Vec<[f64; 3]>,
+    pub(crate) vel: Vec<[f64; 3]>,
 }
 
 impl Plunge {
-    fn new(spec: &Spec) -> Plunge {
+    pub(crate) fn new(spec: &Spec) -> Plunge {
         Plunge {
             body: PrescribedBody::from_spec(spec),
             t: spec.actuation.period / 4.0,
@@ -188,7 +188,7 @@ impl Plunge {
         }
     }
 
-    fn advance(&mut self) {
+    pub(crate) fn advance(&mut self) {
         self.body.state_at(self.t, &mut self.pos, &mut self.vel);
         self.t += 1.0;
     }
@@ -301,7 +301,7 @@ impl Selection {
     }
 }
 
-fn spec_with(overrides: &[&str], precision: &str) -> Spec {
+pub(crate) fn spec_with(overrides: &[&str], precision: &str) -> Spec {
     let mut o: Vec<String> = overrides.iter().map(|s| s.to_string()).collect();
     o.push(format!("fluid.precision=\"{precision}\""));
     Spec::from_overrides(&o).expect("bench spec is valid")
@@ -386,7 +386,18 @@ fn plate_case<T: Stored>(quick: bool, steps: u64) -> Case {
     } else {
         spec_with(&["fluid.levels=1"], T::NAME)
     };
-    let plunge = Plunge::new(&spec);
+    let (solver, plunge) = plate_in_box::<T>(&spec);
+    Case {
+        result: result::<T>("plate_fine_box", spec.fluid.fine_cells, None, steps),
+        timed: Box::new(PlateBox { solver, plunge }),
+        seconds: Vec::new(),
+    }
+}
+
+/// The fine box of `spec` alone (periodic, fluid at rest) with its plunging plate: the
+/// `plate_fine_box` case here and the GPU bench's box with a plate.
+pub(crate) fn plate_in_box<T: Stored>(spec: &Spec) -> (SurfaceSolver<T>, Plunge) {
+    let plunge = Plunge::new(spec);
     let f = &spec.fluid;
     let config = LevelConfig {
         dims: f.fine_cells,
@@ -403,11 +414,7 @@ fn plate_case<T: Stored>(quick: bool, steps: u64) -> Case {
     )
     .expect("bench grid fits");
     solver.set_check_interval(f.check_interval);
-    Case {
-        result: result::<T>("plate_fine_box", f.fine_cells, None, steps),
-        timed: Box::new(PlateBox { solver, plunge }),
-        seconds: Vec::new(),
-    }
+    (solver, plunge)
 }
 
 fn two_level_case<T: Stored>(name: &str, overrides: &[&str], steps: u64) -> Case {

@@ -204,7 +204,7 @@ pub fn gpu_bench(json: bool, size: usize, reps: usize) -> Exit {
     );
     for c in &report.cases {
         println!(
-            "{:<13} {} {:?}: {:8.1} MLUPS ({:.1}–{:.1} over {} reps of {} steps), {} B/update, \
+            "{:<14} {} {:?}: {:8.1} MLUPS ({:.1}–{:.1} over {} reps of {} steps), {} B/update, \
              fraction of the copy bandwidth {:.2}",
             c.case,
             c.precision,

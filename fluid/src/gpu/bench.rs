@@ -3,11 +3,14 @@
 //! bytes per node update: 152 in f32, 76 in f16s), the figure FluidX3D's papers report (Lehmann et al., Computation
 //! 10(6) 92, 2022).
 
-use super::{Gpu, GpuError, GpuLevel, GpuStored};
-use crate::bench::{bytes_per_update, median, roofline_fraction};
+use super::{Gpu, GpuLevel, GpuStored};
+use crate::bench::{bytes_per_update, median, plate_in_box, roofline_fraction, spec_with};
+use crate::error::FluidError;
 use crate::level::Level;
 use crate::real::F16s;
 use serde::Serialize;
+use std::sync::Arc;
+use std::time::Instant;
 
 /// One timed GPU case.
 #[derive(Debug, Clone, Serialize)]
@@ -53,8 +56,8 @@ pub struct GpuBenchReport {
 
 /// Copy probe and periodic box of `size`³ nodes in f32 and, where the device has 16-bit
 /// shaders, f16s; `reps` repetitions each, each running enough steps to take about `seconds`.
-pub fn run(size: usize, reps: usize, seconds: f64) -> Result<GpuBenchReport, GpuError> {
-    let gpu = std::sync::Arc::new(Gpu::new()?);
+pub fn run(size: usize, reps: usize, seconds: f64) -> Result<GpuBenchReport, FluidError> {
+    let gpu = Arc::new(Gpu::new()?);
     let reps = reps.max(1);
     let limit = gpu
         .limits
@@ -65,10 +68,14 @@ pub fn run(size: usize, reps: usize, seconds: f64) -> Result<GpuBenchReport, Gpu
     for _ in 0..reps {
         copy = copy.max(gpu.copy_bandwidth(copy_bytes, 20)?);
     }
-    let mut cases = vec![periodic_box::<f32>(&gpu, size, reps, seconds, copy)?];
-    let mut not_yet = vec!["box with a plate (bounce-back on the GPU)".to_string()];
+    let mut cases = vec![
+        periodic_box::<f32>(&gpu, size, reps, seconds, copy)?,
+        box_with_plate::<f32>(&gpu, size, reps, seconds, copy)?,
+    ];
+    let mut not_yet = vec!["two grid levels".to_string()];
     if gpu.has_f16() {
         cases.push(periodic_box::<F16s>(&gpu, size, reps, seconds, copy)?);
+        cases.push(box_with_plate::<F16s>(&gpu, size, reps, seconds, copy)?);
     } else {
         not_yet.push("f16s: this adapter has no SHADER_F16".into());
     }
@@ -86,12 +93,12 @@ pub fn run(size: usize, reps: usize, seconds: f64) -> Result<GpuBenchReport, Gpu
 
 /// The periodic box of `size`³ nodes stored as `T`: median MLUPS of `reps` repetitions.
 fn periodic_box<T: GpuStored>(
-    gpu: &std::sync::Arc<Gpu>,
+    gpu: &Arc<Gpu>,
     size: usize,
     reps: usize,
     seconds: f64,
     copy: f64,
-) -> Result<GpuCase, GpuError> {
+) -> Result<GpuCase, FluidError> {
     let dims = [size; 3];
     let mut level = Level::<T>::new(dims, 0.01, [0.0; 3]);
     level.init_equilibrium(|p| (0.0, [0.01 * ((p[1] as f64) * 0.1).sin(), 0.0, 0.0]));
@@ -107,17 +114,82 @@ fn periodic_box<T: GpuStored>(
                 .map(|t| nodes * steps as f64 / t / 1e6)
         })
         .collect::<Result<_, _>>()?;
-    let mlups = median(&mut rates);
+    Ok(case::<T>("periodic_box", dims, steps, &mut rates, copy))
+}
+
+/// The CPU bench's plunging plate (`plate_fine_box`) scaled to a periodic box of `size`³
+/// nodes stored as `T`, on the device: whole fluid steps, the boundary's round trip to the
+/// host included (cut links, refill, bounce-back, nodal forces).
+fn box_with_plate<T: GpuStored>(
+    gpu: &Arc<Gpu>,
+    size: usize,
+    reps: usize,
+    seconds: f64,
+    copy: f64,
+) -> Result<GpuCase, FluidError> {
+    let n = size as f64;
+    let spec = spec_with(
+        &[
+            "fluid.levels=1",
+            &format!("fluid.fine_cells=[{size}, {size}, {size}]"),
+            "fluid.fine_offset=[0.0, 0.0, 0.0]",
+            &format!("swimmer.length={}", n / 4.0),
+            &format!("actuation.amplitude={}", n / 40.0),
+            &format!(
+                "fluid.standalone.position=[{}, {}, {}]",
+                0.375 * n + 0.3,
+                0.5 * n + 0.2,
+                0.5 * n + 0.1
+            ),
+        ],
+        T::NAME,
+    );
+    let (mut solver, mut plunge) = plate_in_box::<T>(&spec);
+    solver.run_on(Box::new(GpuLevel::from_level(gpu, solver.level())?))?;
+    let mut run = |steps: u64| -> Result<f64, FluidError> {
+        let t = Instant::now();
+        for _ in 0..steps {
+            plunge.advance();
+            solver.step(&plunge.pos, &plunge.vel)?;
+        }
+        Ok(t.elapsed().as_secs_f64())
+    };
+    // Two steps to warm up (the first finds every link), four to estimate.
+    run(2)?;
+    let probe = run(4)?.max(1e-6) / 4.0;
+    let steps = ((seconds / probe) as u64).clamp(2, 2000);
+    let nodes = n * n * n;
+    let mut rates: Vec<f64> = (0..reps)
+        .map(|_| run(steps).map(|t| nodes * steps as f64 / t / 1e6))
+        .collect::<Result<_, _>>()?;
+    Ok(case::<T>(
+        "box_with_plate",
+        spec.fluid.fine_cells,
+        steps,
+        &mut rates,
+        copy,
+    ))
+}
+
+/// A timed case from its repetitions' MLUPS.
+fn case<T: GpuStored>(
+    name: &str,
+    cells: [usize; 3],
+    steps: u64,
+    rates: &mut [f64],
+    copy: f64,
+) -> GpuCase {
+    let mlups = median(rates);
     let bytes = bytes_per_update::<T>();
-    Ok(GpuCase {
-        case: "periodic_box".into(),
+    GpuCase {
+        case: name.into(),
         precision: T::NAME.into(),
-        cells: dims,
+        cells,
         steps,
         mlups,
         mlups_min: rates[0],
         mlups_max: rates[rates.len() - 1],
         bytes_per_cell_update: bytes,
         roofline_fraction: roofline_fraction(mlups, copy, bytes),
-    })
+    }
 }

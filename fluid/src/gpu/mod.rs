@@ -7,11 +7,12 @@
 //!   binding at 128 MiB), and a copy kernel that measures the bandwidth the device reaches;
 //! - [`GpuLevel`]: a periodic level resident on the device: populations as 19 storage
 //!   buffers (structure of arrays, one per direction), the AA pattern's two parities as two
-//!   pipelines of one shader, many steps per submission.
+//!   pipelines of one shader, many steps per submission; and, as a
+//!   [`crate::device::LevelDevice`], gather and scatter kernels that move the nodes the moving
+//!   surface's boundary touches to the host and back (`SurfaceSolver::run_on`).
 //!
-//! Storage: f32, and f16s ([`GpuStored`]) where the device has `SHADER_F16`. Not yet on the
-//! GPU (the refusals in the spec and in `FluidSolver::from_spec` say so): two levels, moving
-//! surfaces, f16c.
+//! Storage: f32, and f16s ([`GpuStored`]) where the device has `SHADER_F16`. Not on the GPU
+//! yet (the spec refuses them): two levels, f16c.
 
 pub mod bench;
 mod level;
