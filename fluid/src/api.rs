@@ -241,12 +241,12 @@ impl FluidSolver {
     /// (momentum, largest |u|) of the whole fluid, one parallel sweep per level
     /// ([`crate::moments`]). With two levels the momentum is the fine level's active nodes
     /// plus 8 × the coarse nodes outside the fine box (a coarse node holds 8 fine volumes;
-    /// velocities and densities are the same in both units). On the GPU the level is read
-    /// back first (a device-side reduction is still to come).
+    /// velocities and densities are the same in both units). On the GPU the sweep runs
+    /// there and only its per-workgroup sums come back.
     pub fn field_moments(&mut self) -> Result<([f64; 3], f64), FluidError> {
-        both!(self, s => { s.sync_host()?; Ok(match s.refinement() {
+        both!(self, s => Ok(match s.refinement() {
             None => {
-                let f = s.level().field_stats(Region::All);
+                let f = s.field_stats()?;
                 (f.momentum, f.max_speed)
             }
             Some(r) => {
@@ -257,7 +257,7 @@ impl FluidSolver {
                     f.max_speed.max(c.max_speed),
                 )
             }
-        })})
+        }))
     }
 
     /// Mean velocity over the z = 0 plane of the outermost level (the far field: with the body

@@ -6,6 +6,7 @@
 use crate::boundary::GatheredNodes;
 use crate::error::FluidError;
 use crate::level::Level;
+use crate::moments::FieldStats;
 use crate::real::Stored;
 
 /// A periodic level of `T` populations held by a device.
@@ -20,6 +21,9 @@ pub trait LevelDevice<T: Stored>: std::fmt::Debug + Send {
     fn gather(&mut self, nodes: &mut GatheredNodes<T>) -> Result<(), FluidError>;
     /// Writes back the values written into `nodes` since it was gathered.
     fn scatter(&mut self, nodes: &GatheredNodes<T>) -> Result<(), FluidError>;
+    /// The field sweep of [`Level::field_stats`] over every node (Σ ρu, largest |u|, the
+    /// first node with NaN or Mach above the limit), computed where the level is.
+    fn field_stats(&mut self) -> Result<FieldStats, FluidError>;
     /// The whole level into `level` (same grid), step count included.
     fn download(&self, level: &mut Level<T>) -> Result<(), FluidError>;
     /// The whole of `level` (same grid) onto the device, step count included.

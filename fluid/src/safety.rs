@@ -4,7 +4,7 @@
 use crate::error::FluidError;
 use crate::field::Populations;
 use crate::level::Level;
-use crate::moments::{Region, Unstable};
+use crate::moments::{FieldStats, Region, Unstable};
 use crate::real::Stored;
 
 /// Largest Mach number u / c_s tolerated before the run is stopped.
@@ -54,11 +54,16 @@ pub fn check_flow<T: Stored>(
     name: &str,
     region: Region,
 ) -> Result<(), FluidError> {
-    match level.field_stats(region).first_unstable {
+    report_unstable(&level.field_stats(region), level.steps(), name)
+}
+
+/// The error for a sweep's first unstable node (none: `Ok`), on level `name` at `step`.
+pub fn report_unstable(stats: &FieldStats, step: u64, name: &str) -> Result<(), FluidError> {
+    match &stats.first_unstable {
         Some((cell, why)) => Err(FluidError::Unstable {
-            step: level.steps(),
+            step,
             level: name.to_string(),
-            cell,
+            cell: *cell,
             what: match why {
                 Unstable::NotFinite => "NaN or infinite density/velocity".to_string(),
                 Unstable::Mach(m) => format!("Mach number {m:.3} > {MACH_LIMIT}"),

@@ -8,7 +8,7 @@ use crate::boundary::{
 use crate::device::LevelDevice;
 use crate::error::FluidError;
 use crate::level::Level;
-use crate::moments::Region;
+use crate::moments::{FieldStats, Region};
 use crate::profile::{Stage, StageClock};
 use crate::real::Stored;
 use crate::refinement::{CoarseState, Refinement};
@@ -344,6 +344,15 @@ impl<T: Stored> SurfaceSolver<T> {
         Ok(sum.map(|v| v / (nx * ny) as f64))
     }
 
+    /// The field sweep of the whole level ([`Level::field_stats`]), on the device where it
+    /// runs there.
+    pub fn field_stats(&mut self) -> Result<FieldStats, FluidError> {
+        match self.device.as_deref_mut().filter(|_| self.host_stale) {
+            Some(d) => d.field_stats(),
+            None => Ok(self.level.field_stats(Region::All)),
+        }
+    }
+
     /// Fluid steps taken.
     pub fn steps(&self) -> u64 {
         match self.device.as_deref() {
@@ -526,8 +535,10 @@ impl<T: Stored> SurfaceSolver<T> {
         }
         // 2.7 Stop on NaN or Mach > 0.3 every `check_every` steps.
         if self.check_every > 0 && self.steps().is_multiple_of(self.check_every) {
-            self.sync_host()?;
-            safety::check_flow(&self.level, "fine", Region::All)?;
+            match self.device.as_deref_mut() {
+                Some(d) => safety::report_unstable(&d.field_stats()?, d.steps(), "fine")?,
+                None => safety::check_flow(&self.level, "fine", Region::All)?,
+            }
             if let Some(r) = &self.refinement {
                 // The fine level holds the flow under the fine box.
                 safety::check_flow(r.coarse(), "coarse", Region::Outside(r.interior_box()))?;

@@ -6,8 +6,9 @@ use crate::boundary::GatheredNodes;
 use crate::collision::Relaxation;
 use crate::device::LevelDevice;
 use crate::error::FluidError;
-use crate::lattice::{opposite, C, Q};
+use crate::lattice::{opposite, C, CS2, Q};
 use crate::level::Level;
+use crate::moments::{FieldStats, Unstable};
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -39,6 +40,10 @@ pub struct GpuLevel<T: GpuStored = f32> {
     pipelines: [wgpu::ComputePipeline; 2],
     gather: wgpu::ComputePipeline,
     scatter: wgpu::ComputePipeline,
+    /// The field sweep, even and odd.
+    stats: [wgpu::ComputePipeline; 2],
+    /// Its per-workgroup results.
+    sweep: Sweep,
     layout: wgpu::BindGroupLayout,
     bind: wgpu::BindGroup,
     groups: (u32, u32),
@@ -58,16 +63,47 @@ struct Transfer {
     staging: wgpu::Buffer,
 }
 
+/// Per-workgroup results of the field sweep (Σ ρu and max u² as a vec4, the first unstable
+/// node) and their host-readable copies.
+#[derive(Debug)]
+struct Sweep {
+    groups: u64,
+    partial: wgpu::Buffer,
+    bad: wgpu::Buffer,
+    partial_host: wgpu::Buffer,
+    bad_host: wgpu::Buffer,
+}
+
+impl Sweep {
+    fn new(gpu: &Gpu, groups: u64) -> Sweep {
+        use wgpu::BufferUsages as U;
+        let buffer = |label, size, usage| gpu_buffer(gpu, label, size, usage);
+        Sweep {
+            groups,
+            partial: buffer("sweep sums", 16 * groups, U::STORAGE | U::COPY_SRC),
+            bad: buffer("sweep first unstable", 4 * groups, U::STORAGE | U::COPY_SRC),
+            partial_host: buffer("sweep sums, host", 16 * groups, U::MAP_READ | U::COPY_DST),
+            bad_host: buffer(
+                "sweep first unstable, host",
+                4 * groups,
+                U::MAP_READ | U::COPY_DST,
+            ),
+        }
+    }
+}
+
+fn gpu_buffer(gpu: &Gpu, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+    gpu.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some(label),
+        size,
+        usage,
+        mapped_at_creation: false,
+    })
+}
+
 impl Transfer {
     fn new(gpu: &Gpu, capacity: u64) -> Transfer {
-        let buffer = |label, size, usage| {
-            gpu.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size,
-                usage,
-                mapped_at_creation: false,
-            })
-        };
+        let buffer = |label, size, usage| gpu_buffer(gpu, label, size, usage);
         use wgpu::BufferUsages as U;
         Transfer {
             capacity,
@@ -103,7 +139,8 @@ impl<T: GpuStored> GpuLevel<T> {
         let n32 = u32::try_from(n).map_err(|_| too_many())?;
         // Buffer sizes are whole 4-byte words.
         let bytes = (T::BYTES * n).div_ceil(4) as u64 * 4;
-        gpu.check_bindings(&format!("grid {dims:?}"), bytes, Q as u32 + 2)?;
+        // Storage bindings: the populations, the transfer's slots and values, the sweep's two.
+        gpu.check_bindings(&format!("grid {dims:?}"), bytes, Q as u32 + 4)?;
         let arrays: Vec<wgpu::Buffer> = (0..Q)
             .map(|q| gpu.storage(&format!("f{q}"), bytes))
             .collect();
@@ -131,6 +168,10 @@ impl<T: GpuStored> GpuLevel<T> {
         let boundary = gpu.compile(
             &format!("the {} gather-scatter shader", T::NAME),
             shader::gather_scatter::<T>(),
+        )?;
+        let sweep_module = gpu.compile(
+            &format!("the {} field-sweep shader", T::NAME),
+            shader::field_stats::<T>(crate::safety::MACH_LIMIT.powi(2) * CS2),
         )?;
         // One explicit layout, so one bind group serves every pipeline: the populations, the
         // kernel's parameters, then the gather-scatter buffers.
@@ -165,6 +206,8 @@ impl<T: GpuStored> GpuLevel<T> {
         });
         layout_entries.push(storage(q + 2));
         layout_entries.push(uniform_at(q + 3));
+        layout_entries.push(storage(q + 4));
+        layout_entries.push(storage(q + 5));
         let bind_layout = gpu
             .device
             .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
@@ -178,12 +221,12 @@ impl<T: GpuStored> GpuLevel<T> {
                 bind_group_layouts: &[Some(&bind_layout)],
                 immediate_size: 0,
             });
-        let pipeline = |odd: bool| {
+        let pipeline_of = |module: &wgpu::ShaderModule, odd: bool| {
             gpu.device
                 .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
                     label: Some(if odd { "odd step" } else { "even step" }),
                     layout: Some(&layout),
-                    module: &module,
+                    module,
                     entry_point: Some("main"),
                     compilation_options: wgpu::PipelineCompilationOptions {
                         constants: &[("ODD", if odd { 1.0 } else { 0.0 })],
@@ -192,7 +235,11 @@ impl<T: GpuStored> GpuLevel<T> {
                     cache: None,
                 })
         };
-        let pipelines = [pipeline(false), pipeline(true)];
+        let pipelines = [pipeline_of(&module, false), pipeline_of(&module, true)];
+        let stats = [
+            pipeline_of(&sweep_module, false),
+            pipeline_of(&sweep_module, true),
+        ];
         let kernel = |entry: &str| {
             gpu.device
                 .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
@@ -206,7 +253,9 @@ impl<T: GpuStored> GpuLevel<T> {
         };
         let (gather, scatter) = (kernel("gather"), kernel("scatter"));
         let transfer = Transfer::new(gpu, 4096);
-        let bind = bind_group(gpu, &bind_layout, &arrays, &uniform, &transfer);
+        let groups = gpu.groups(n as u64);
+        let sweep = Sweep::new(gpu, u64::from(groups.0) * u64::from(groups.1));
+        let bind = bind_group(gpu, &bind_layout, &arrays, &uniform, &transfer, &sweep);
         let mut out = GpuLevel {
             gpu: gpu.clone(),
             dims,
@@ -218,9 +267,11 @@ impl<T: GpuStored> GpuLevel<T> {
             pipelines,
             gather,
             scatter,
+            stats,
+            sweep,
             layout: bind_layout,
             bind,
-            groups: gpu.groups(n as u64),
+            groups,
             transfer,
             format: std::marker::PhantomData,
         };
@@ -350,6 +401,68 @@ impl<T: GpuStored> GpuLevel<T> {
         Ok(())
     }
 
+    /// The field sweep of [`Level::field_stats`] over every node, on the device: Σ ρu
+    /// (per workgroup in f32, then over the groups in order in f64), the largest |u|, and the
+    /// first node with NaN or Mach > [`crate::safety::MACH_LIMIT`], classified on the host
+    /// from its populations.
+    pub fn field_stats(&mut self) -> Result<FieldStats, GpuError> {
+        let gpu = &*self.gpu;
+        let sw = &self.sweep;
+        let mut enc = gpu.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&Default::default());
+            pass.set_bind_group(0, &self.bind, &[]);
+            pass.set_pipeline(&self.stats[usize::from(self.steps % 2 == 1)]);
+            pass.dispatch_workgroups(self.groups.0, self.groups.1, 1);
+        }
+        enc.copy_buffer_to_buffer(&sw.partial, 0, &sw.partial_host, 0, 16 * sw.groups);
+        enc.copy_buffer_to_buffer(&sw.bad, 0, &sw.bad_host, 0, 4 * sw.groups);
+        gpu.queue.submit([enc.finish()]);
+        let sums = gpu.map_read(&sw.partial_host, 16 * sw.groups)?;
+        let bad = gpu.map_read(&sw.bad_host, 4 * sw.groups)?;
+        let sums: &[[f32; 4]] = bytemuck::cast_slice(&sums);
+        let bad: &[u32] = bytemuck::cast_slice(&bad);
+        let mut momentum = [0.0f64; 3];
+        let mut u2 = 0.0f64;
+        for v in sums {
+            for a in 0..3 {
+                momentum[a] += f64::from(v[a]);
+            }
+            u2 = u2.max(f64::from(v[3]));
+        }
+        let first = bad.iter().copied().min().filter(|&k| k != u32::MAX);
+        let first_unstable = match first {
+            None => None,
+            Some(k) => {
+                let k = k as usize;
+                let [nx, ny, _] = self.dims;
+                let cell = [k % nx, (k / nx) % ny, k / (nx * ny)];
+                let slots = self.slots_of(&[k]);
+                let g: Vec<f64> = self
+                    .transfer(&slots, false)?
+                    .iter()
+                    .map(|&v| f64::from(v))
+                    .collect();
+                let g: [f64; Q] = g.try_into().expect("19 populations");
+                let (d, u) = crate::collision::moments(&g, self.force);
+                let speed2 = u.iter().map(|c| c * c).sum::<f64>();
+                Some((
+                    cell,
+                    if speed2.is_finite() && (1.0 + d).is_finite() {
+                        Unstable::Mach((speed2 / CS2).sqrt())
+                    } else {
+                        Unstable::NotFinite
+                    },
+                ))
+            }
+        };
+        Ok(FieldStats {
+            momentum,
+            max_speed: u2.sqrt(),
+            first_unstable,
+        })
+    }
+
     /// (array, device node) of f_i at each gathered node, in the order of
     /// [`GatheredNodes::fill`], as u32 pairs.
     fn slots_of(&self, nodes: &[usize]) -> Vec<[u32; 2]> {
@@ -379,6 +492,7 @@ impl<T: GpuStored> GpuLevel<T> {
                 &self.arrays,
                 &self.uniform,
                 &self.transfer,
+                &self.sweep,
             );
         }
     }
@@ -423,10 +537,19 @@ fn bind_group(
     arrays: &[wgpu::Buffer],
     uniform: &wgpu::Buffer,
     transfer: &Transfer,
+    sweep: &Sweep,
 ) -> wgpu::BindGroup {
+    let t = transfer;
     let mut entries: Vec<wgpu::BindGroupEntry> = arrays
         .iter()
-        .chain([uniform, &transfer.slots, &transfer.vals, &transfer.count])
+        .chain([
+            uniform,
+            &t.slots,
+            &t.vals,
+            &t.count,
+            &sweep.partial,
+            &sweep.bad,
+        ])
         .enumerate()
         .map(|(q, b)| wgpu::BindGroupEntry {
             binding: q as u32,
@@ -492,6 +615,9 @@ impl<T: GpuStored> LevelDevice<T> for GpuLevel<T> {
             .write_buffer(&self.transfer.vals, 0, bytemuck::cast_slice(&vals));
         self.transfer(&slots, true)?;
         Ok(())
+    }
+    fn field_stats(&mut self) -> Result<FieldStats, FluidError> {
+        Ok(GpuLevel::field_stats(self)?)
     }
     fn download(&self, level: &mut Level<T>) -> Result<(), FluidError> {
         Ok(self.read_into(level)?)

@@ -104,10 +104,15 @@ fn bad_inputs_exit_2_naming_the_field() {
         ],
         "body force with two grid levels",
     );
-    // The GPU backend runs one grid level only (and may not be built in).
+    // The GPU backend stores f32 or f16s only.
     assert_bad(
-        &["--set", "fluid.backend=\"gpu\""],
-        "fluid.backend = \"gpu\"",
+        &[
+            "--set",
+            "fluid.backend=\"gpu\"",
+            "--set",
+            "fluid.precision=\"f64\"",
+        ],
+        "fluid.backend",
     );
     // A missing spec file and an existing output folder.
     let o = Command::new(BIN)

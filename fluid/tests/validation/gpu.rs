@@ -272,7 +272,11 @@ fn gpu_bench_reports_the_copy_bandwidth_and_the_box() {
     assert_eq!(case["cells"], serde_json::json!([32, 32, 32]));
     assert!(case["mlups"].as_f64().unwrap() > 0.0, "{v}");
     assert_eq!(case["bytes_per_cell_update"], 152);
-    if let Some(half) = v["cases"].get(1) {
+    let plate = &v["cases"][1];
+    assert_eq!(plate["case"], "box_with_plate");
+    assert_eq!(plate["precision"], "f32");
+    assert!(plate["mlups"].as_f64().unwrap() > 0.0, "{v}");
+    for half in v["cases"].as_array().unwrap().iter().skip(2) {
         assert_eq!(half["precision"], "f16s");
         assert_eq!(half["bytes_per_cell_update"], 76);
     }
@@ -382,4 +386,84 @@ fn gpu_moving_plate_force_matches_the_cpu() {
         .fold(0.0, f64::max);
     println!("after 200 steps: max |Δu| {du:.2e}, max |Δρ| {drho:.2e}");
     assert!(du < 1e-5 && drho < 1e-5, "{du:e} {drho:e}");
+}
+
+/// The field sweep on the device (Σ ρu, largest |u|, the first unstable node) against the
+/// CPU's (`Level::field_stats`) on the perturbed box, after an odd number of steps so the odd
+/// parity's loads are read. Σ ρu: the device sums each workgroup of 128 nodes in f32, pairwise,
+/// so its error is at most log2(128) ε_f32 Σ|ρu| (plus the f32 moments of each node, ~19 ε
+/// of its populations): tolerance 1e-5 Σ|ρu|. Then a node at Mach 0.43 and, later in
+/// x-fastest order, a NaN: both backends name the same first node and kind.
+#[test]
+fn gpu_field_sweep_matches_the_cpu() {
+    use fluid::moments::{Region, Unstable};
+    let Some(gpu) = device() else { return };
+    let mut level = perturbed_box::<f32>();
+    for _ in 0..7 {
+        level.stream_collide();
+    }
+    let mut on_gpu = GpuLevel::from_level(&gpu, &level).unwrap();
+    let cpu = level.field_stats(Region::All);
+    let dev = on_gpu.field_stats().unwrap();
+    let [nx, ny, nz] = level.dims().map(|d| d as i64);
+    let mut abs_sum = 0.0;
+    for z in 0..nz {
+        for y in 0..ny {
+            for x in 0..nx {
+                let (rho, u) = level.node_moments([x, y, z]);
+                abs_sum += u.iter().map(|c| (rho * c).abs()).sum::<f64>();
+            }
+        }
+    }
+    let dm = (0..3)
+        .map(|a| (cpu.momentum[a] - dev.momentum[a]).abs())
+        .fold(0.0, f64::max);
+    let du = (cpu.max_speed - dev.max_speed).abs() / cpu.max_speed;
+    println!("GPU field sweep: |ΔΣρu| {dm:.2e} (Σ|ρu| {abs_sum:.2e}), max |u| relative {du:.2e}");
+    assert!(dm <= 1e-5 * abs_sum, "{dm:e}");
+    assert!(du <= 1e-5, "{du:e}");
+    assert_eq!(dev.first_unstable, None);
+
+    let set_node = |level: &mut Level<f32>, x: [i64; 3], g: [f64; Q]| {
+        let idx = level.incoming_indices(x);
+        for (i, &at) in idx.iter().enumerate() {
+            level.set_value(at, g[i]);
+        }
+    };
+    set_node(
+        &mut level,
+        [20, 3, 1],
+        fluid::collision::equilibrium(0.0, [0.25, 0.0, 0.0]),
+    );
+    let mut nan = level.node_populations([5, 7, 9]);
+    nan[3] = f64::NAN;
+    set_node(&mut level, [5, 7, 9], nan);
+    for with_mach in [true, false] {
+        if !with_mach {
+            set_node(
+                &mut level,
+                [20, 3, 1],
+                fluid::collision::equilibrium(0.0, [0.0; 3]),
+            );
+        }
+        let cpu = level.field_stats(Region::All).first_unstable;
+        let dev = GpuLevel::from_level(&gpu, &level)
+            .unwrap()
+            .field_stats()
+            .unwrap()
+            .first_unstable;
+        println!("first unstable: CPU {cpu:?}, GPU {dev:?}");
+        match (cpu, dev) {
+            (Some((a, Unstable::Mach(m))), Some((b, Unstable::Mach(n)))) => {
+                assert!(with_mach);
+                assert_eq!(a, b);
+                assert!((m - n).abs() <= 1e-6 * m, "{m} {n}");
+            }
+            (Some((a, Unstable::NotFinite)), Some((b, Unstable::NotFinite))) => {
+                assert!(!with_mach);
+                assert_eq!((a, b), ([5, 7, 9], [5, 7, 9]));
+            }
+            other => panic!("{other:?}"),
+        }
+    }
 }
