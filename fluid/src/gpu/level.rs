@@ -49,6 +49,10 @@ pub struct GpuLevel<T: GpuStored = f32> {
     groups: (u32, u32),
     /// The boundary's round trip (gather, scatter): its buffers, grown as needed.
     transfer: Transfer,
+    /// The host side of one transfer, (array, node) and value per population, reused so a
+    /// warm step allocates nothing.
+    host_slots: Vec<[u32; 2]>,
+    host_vals: Vec<f32>,
     format: std::marker::PhantomData<T>,
 }
 
@@ -273,6 +277,8 @@ impl<T: GpuStored> GpuLevel<T> {
             bind,
             groups,
             transfer,
+            host_slots: Vec::new(),
+            host_vals: Vec::new(),
             format: std::marker::PhantomData,
         };
         out.upload(level);
@@ -418,32 +424,30 @@ impl<T: GpuStored> GpuLevel<T> {
         enc.copy_buffer_to_buffer(&sw.partial, 0, &sw.partial_host, 0, 16 * sw.groups);
         enc.copy_buffer_to_buffer(&sw.bad, 0, &sw.bad_host, 0, 4 * sw.groups);
         gpu.queue.submit([enc.finish()]);
-        let sums = gpu.map_read(&sw.partial_host, 16 * sw.groups)?;
-        let bad = gpu.map_read(&sw.bad_host, 4 * sw.groups)?;
-        let sums: &[[f32; 4]] = bytemuck::cast_slice(&sums);
-        let bad: &[u32] = bytemuck::cast_slice(&bad);
-        let mut momentum = [0.0f64; 3];
-        let mut u2 = 0.0f64;
-        for v in sums {
-            for a in 0..3 {
-                momentum[a] += f64::from(v[a]);
+        let (momentum, u2) = gpu.map_read_with(&sw.partial_host, 16 * sw.groups, |b| {
+            let mut momentum = [0.0f64; 3];
+            let mut u2 = 0.0f64;
+            for v in bytemuck::cast_slice::<u8, [f32; 4]>(b) {
+                for a in 0..3 {
+                    momentum[a] += f64::from(v[a]);
+                }
+                u2 = u2.max(f64::from(v[3]));
             }
-            u2 = u2.max(f64::from(v[3]));
-        }
-        let first = bad.iter().copied().min().filter(|&k| k != u32::MAX);
+            (momentum, u2)
+        })?;
+        let first = gpu.map_read_with(&sw.bad_host, 4 * sw.groups, |b| {
+            bytemuck::cast_slice::<u8, u32>(b).iter().copied().min()
+        })?;
+        let first = first.filter(|&k| k != u32::MAX);
         let first_unstable = match first {
             None => None,
             Some(k) => {
                 let k = k as usize;
                 let [nx, ny, _] = self.dims;
                 let cell = [k % nx, (k / nx) % ny, k / (nx * ny)];
-                let slots = self.slots_of(&[k]);
-                let g: Vec<f64> = self
-                    .transfer(&slots, false)?
-                    .iter()
-                    .map(|&v| f64::from(v))
-                    .collect();
-                let g: [f64; Q] = g.try_into().expect("19 populations");
+                self.set_slots(&[k]);
+                self.transfer(false)?;
+                let g: [f64; Q] = std::array::from_fn(|i| f64::from(self.host_vals[i]));
                 let (d, u) = crate::collision::moments(&g, self.force);
                 let speed2 = u.iter().map(|c| c * c).sum::<f64>();
                 Some((
@@ -463,23 +467,29 @@ impl<T: GpuStored> GpuLevel<T> {
         })
     }
 
-    /// (array, device node) of f_i at each gathered node, in the order of
-    /// [`GatheredNodes::fill`], as u32 pairs.
-    fn slots_of(&self, nodes: &[usize]) -> Vec<[u32; 2]> {
+    /// The coordinates of device node `k` (x fastest).
+    fn coords(&self, k: usize) -> [i64; 3] {
         let [nx, ny, _] = self.dims;
-        let mut out = Vec::with_capacity(nodes.len() * Q);
+        [
+            (k % nx) as i64,
+            ((k / nx) % ny) as i64,
+            (k / (nx * ny)) as i64,
+        ]
+    }
+
+    /// The transfer's (array, device node) of f_i at each node of `nodes`, in the order of
+    /// [`GatheredNodes::fill`].
+    fn set_slots(&mut self, nodes: &[usize]) {
+        let mut slots = std::mem::take(&mut self.host_slots);
+        slots.clear();
         for &k in nodes {
-            let x = [
-                (k % nx) as i64,
-                ((k / nx) % ny) as i64,
-                (k / (nx * ny)) as i64,
-            ];
+            let x = self.coords(k);
             for i in 0..Q {
                 let (a, n) = self.incoming(i, x);
-                out.push([a as u32, n as u32]);
+                slots.push([a as u32, n as u32]);
             }
         }
-        out
+        self.host_slots = slots;
     }
 
     /// Room for `count` values in the transfer buffers (the bind group follows them).
@@ -497,20 +507,25 @@ impl<T: GpuStored> GpuLevel<T> {
         }
     }
 
-    /// Runs the gather or scatter kernel over `slots` (the values already in place for a
-    /// scatter); a gather's values come back.
-    fn transfer(&mut self, slots: &[[u32; 2]], write: bool) -> Result<Vec<f32>, GpuError> {
-        let count = slots.len() as u64;
+    /// Runs the gather kernel over the transfer's slots, its values into `host_vals`, or the
+    /// scatter kernel writing `host_vals` there.
+    fn transfer(&mut self, write: bool) -> Result<(), GpuError> {
+        let count = self.host_slots.len() as u64;
         if count == 0 {
-            return Ok(Vec::new());
+            self.host_vals.clear();
+            return Ok(());
         }
         self.reserve(count);
         let gpu = &*self.gpu;
         let t = &self.transfer;
         gpu.queue
-            .write_buffer(&t.slots, 0, bytemuck::cast_slice(slots));
+            .write_buffer(&t.slots, 0, bytemuck::cast_slice(&self.host_slots));
         gpu.queue
             .write_buffer(&t.count, 0, bytemuck::cast_slice(&[count as u32, 0, 0, 0]));
+        if write {
+            gpu.queue
+                .write_buffer(&t.vals, 0, bytemuck::cast_slice(&self.host_vals));
+        }
         let mut enc = gpu.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&Default::default());
@@ -520,13 +535,17 @@ impl<T: GpuStored> GpuLevel<T> {
             pass.dispatch_workgroups(gx, gy, 1);
         }
         if write {
+            // Queued only: the next kernel or read is ordered after it.
             gpu.queue.submit([enc.finish()]);
-            return Ok(Vec::new());
+            return Ok(());
         }
         enc.copy_buffer_to_buffer(&t.vals, 0, &t.staging, 0, 4 * count);
         gpu.queue.submit([enc.finish()]);
-        let bytes = gpu.map_read(&t.staging, 4 * count)?;
-        Ok(bytemuck::cast_slice(&bytes).to_vec())
+        let vals = &mut self.host_vals;
+        gpu.map_read_with(&t.staging, 4 * count, |b| {
+            vals.clear();
+            vals.extend_from_slice(bytemuck::cast_slice(b));
+        })
     }
 }
 
@@ -540,7 +559,7 @@ fn bind_group(
     sweep: &Sweep,
 ) -> wgpu::BindGroup {
     let t = transfer;
-    let mut entries: Vec<wgpu::BindGroupEntry> = arrays
+    let entries: Vec<wgpu::BindGroupEntry> = arrays
         .iter()
         .chain([
             uniform,
@@ -556,7 +575,6 @@ fn bind_group(
             resource: b.as_entire_binding(),
         })
         .collect();
-    entries.shrink_to_fit();
     gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some("level"),
         layout,
@@ -586,35 +604,26 @@ impl<T: GpuStored> LevelDevice<T> for GpuLevel<T> {
         Ok(())
     }
     fn gather(&mut self, nodes: &mut GatheredNodes<T>) -> Result<(), FluidError> {
-        let slots = self.slots_of(nodes.nodes());
-        let vals = self.transfer(&slots, false)?;
-        nodes.fill(vals.iter().map(|&v| f64::from(v)));
+        self.set_slots(nodes.nodes());
+        self.transfer(false)?;
+        nodes.fill(self.host_vals.iter().map(|&v| f64::from(v)));
         Ok(())
     }
     fn scatter(&mut self, nodes: &GatheredNodes<T>) -> Result<(), FluidError> {
-        let mut slots = Vec::new();
-        let mut vals = Vec::new();
-        let [nx, ny, _] = self.dims;
+        let (mut slots, mut vals) = (
+            std::mem::take(&mut self.host_slots),
+            std::mem::take(&mut self.host_vals),
+        );
+        slots.clear();
+        vals.clear();
         for (k, i, v) in nodes.written() {
-            let x = [
-                (k % nx) as i64,
-                ((k / nx) % ny) as i64,
-                (k / (nx * ny)) as i64,
-            ];
-            let (a, n) = self.incoming(i, x);
+            let (a, n) = self.incoming(i, self.coords(k));
             slots.push([a as u32, n as u32]);
             // Exact: `v` is already rounded to `T`, which f32 holds.
             vals.push(v as f32);
         }
-        if slots.is_empty() {
-            return Ok(());
-        }
-        self.reserve(slots.len() as u64);
-        self.gpu
-            .queue
-            .write_buffer(&self.transfer.vals, 0, bytemuck::cast_slice(&vals));
-        self.transfer(&slots, true)?;
-        Ok(())
+        (self.host_slots, self.host_vals) = (slots, vals);
+        Ok(self.transfer(true)?)
     }
     fn field_stats(&mut self) -> Result<FieldStats, FluidError> {
         Ok(GpuLevel::field_stats(self)?)

@@ -215,6 +215,17 @@ impl Gpu {
     /// The first `bytes` of a host-readable buffer once the queue is done with it (the
     /// buffer is unmapped again).
     fn map_read(&self, staging: &wgpu::Buffer, bytes: u64) -> Result<Vec<u8>, GpuError> {
+        self.map_read_with(staging, bytes, |b| b.to_vec())
+    }
+
+    /// `read` of the first `bytes` of a host-readable buffer (mapped, so aligned for any
+    /// element type) once the queue is done with it; the buffer is unmapped again.
+    fn map_read_with<R>(
+        &self,
+        staging: &wgpu::Buffer,
+        bytes: u64,
+        read: impl FnOnce(&[u8]) -> R,
+    ) -> Result<R, GpuError> {
         let (tx, rx) = std::sync::mpsc::channel();
         let slice = staging.slice(..bytes);
         slice.map_async(wgpu::MapMode::Read, move |r| drop(tx.send(r)));
@@ -225,7 +236,7 @@ impl Gpu {
         let view = slice
             .get_mapped_range()
             .map_err(|e| GpuError::Readback(e.to_string()))?;
-        let out = view.to_vec();
+        let out = read(&view);
         drop(view);
         staging.unmap();
         Ok(out)
