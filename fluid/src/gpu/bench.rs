@@ -104,16 +104,8 @@ fn periodic_box<T: GpuStored>(
     level.init_equilibrium(|p| (0.0, [0.01 * ((p[1] as f64) * 0.1).sin(), 0.0, 0.0]));
     let mut box_ = GpuLevel::from_level(gpu, &level)?;
     drop(level);
-    let nodes = (size * size * size) as f64;
-    // Size the repetitions: two steps to warm up and estimate.
-    let probe = box_.time_steps(2)?.max(1e-6) / 2.0;
-    let steps = ((seconds / probe) as u64).clamp(2, 2000) / 2 * 2;
-    let mut rates: Vec<f64> = (0..reps)
-        .map(|_| {
-            box_.time_steps(steps)
-                .map(|t| nodes * steps as f64 / t / 1e6)
-        })
-        .collect::<Result<_, _>>()?;
+    box_.time_steps(2)?;
+    let (steps, mut rates) = timed(reps, seconds, dims, |n| Ok(box_.time_steps(n)?))?;
     Ok(case::<T>("periodic_box", dims, steps, &mut rates, copy))
 }
 
@@ -154,21 +146,28 @@ fn box_with_plate<T: GpuStored>(
         }
         Ok(t.elapsed().as_secs_f64())
     };
-    // Two steps to warm up (the first finds every link), four to estimate.
+    // Two steps to warm up (the first finds every link).
     run(2)?;
+    let dims = spec.fluid.fine_cells;
+    let (steps, mut rates) = timed(reps, seconds, dims, run)?;
+    Ok(case::<T>("box_with_plate", dims, steps, &mut rates, copy))
+}
+
+/// MLUPS of `reps` repetitions of `run(steps)` (seconds for `steps` steps) on `dims` nodes,
+/// `steps` even and sized from a 4-step probe to take about `seconds`.
+fn timed(
+    reps: usize,
+    seconds: f64,
+    dims: [usize; 3],
+    mut run: impl FnMut(u64) -> Result<f64, FluidError>,
+) -> Result<(u64, Vec<f64>), FluidError> {
     let probe = run(4)?.max(1e-6) / 4.0;
-    let steps = ((seconds / probe) as u64).clamp(2, 2000);
-    let nodes = n * n * n;
-    let mut rates: Vec<f64> = (0..reps)
+    let steps = ((seconds / probe) as u64).clamp(2, 2000) / 2 * 2;
+    let nodes = dims.iter().product::<usize>() as f64;
+    let rates = (0..reps)
         .map(|_| run(steps).map(|t| nodes * steps as f64 / t / 1e6))
         .collect::<Result<_, _>>()?;
-    Ok(case::<T>(
-        "box_with_plate",
-        spec.fluid.fine_cells,
-        steps,
-        &mut rates,
-        copy,
-    ))
+    Ok((steps, rates))
 }
 
 /// A timed case from its repetitions' MLUPS.
