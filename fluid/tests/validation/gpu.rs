@@ -467,3 +467,51 @@ fn gpu_field_sweep_matches_the_cpu() {
         }
     }
 }
+
+/// A run on the device resumed from a checkpoint (read back from the device, loaded onto a
+/// fresh one) continues bit for bit like the uninterrupted device run: the plunging plate of
+/// [`gpu_moving_plate_force_matches_the_cpu`], checkpoint after 21 steps, 19 more.
+#[test]
+fn gpu_resumed_run_equals_uninterrupted_bit_for_bit() {
+    let Some(gpu) = device() else { return };
+    let (rest, tris) = mesh::rectangle([12.3, 9.1, 12.2], [8.0, 0.0, 0.0], [0.0, 6.0, 0.0], 4, 3);
+    let n = rest.len();
+    let build = || {
+        let mut s = crate::common::solver_in_stream::<f32>(
+            [32, 24, 24],
+            [0.0; 3],
+            0.02,
+            [0.01, 0.0, 0.0],
+            tris.clone(),
+            n,
+        );
+        on_device(&gpu, &mut s);
+        s
+    };
+    let w = 2.0 * std::f64::consts::PI / 40.0;
+    let advance = |s: &mut SurfaceSolver<f32>, from: usize, to: usize| {
+        let mut last = Vec::new();
+        for k in from..to {
+            let t = k as f64;
+            let pos: Vec<[f64; 3]> = rest
+                .iter()
+                .map(|p| [p[0], p[1], p[2] + 1.5 * (w * t).cos()])
+                .collect();
+            let vel = vec![[0.0, 0.0, -1.5 * w * (w * t).sin()]; rest.len()];
+            last = s.step(&pos, &vel).unwrap().to_vec();
+        }
+        last
+    };
+    let mut a = build();
+    advance(&mut a, 0, 21);
+    a.sync_host().unwrap();
+    let checkpoint = a.state();
+    let through = advance(&mut a, 21, 40);
+    let mut b = build();
+    b.restore(&checkpoint).unwrap();
+    let resumed = advance(&mut b, 21, 40);
+    assert_eq!(through, resumed);
+    a.sync_host().unwrap();
+    b.sync_host().unwrap();
+    assert!(a.state() == b.state());
+}
