@@ -14,7 +14,7 @@
 //! let mut fluid = fluid::FluidSolver::from_spec(spec, tris, pos.len())?;
 //! let forces = fluid.step(pos, vel)?; // one fine fluid step; one force per surface node
 //! let total_fx: f64 = forces.iter().map(|f| f[0]).sum();
-//! let checkpoint = fluid.state(); // serde-serialisable
+//! let checkpoint = fluid.state()?; // serde-serialisable (read back from a GPU first)
 //! fluid.restore(&checkpoint)?;
 //! # let _ = total_fx; Ok(()) }
 //! ```
