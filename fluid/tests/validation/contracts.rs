@@ -14,8 +14,14 @@ fn build() -> (SurfaceSolver<f32>, Vec<[f64; 3]>) {
     (s, verts)
 }
 
-/// Steps `from..to` of a plunging plate; returns the forces of the last step.
-fn advance(s: &mut SurfaceSolver<f32>, rest: &[[f64; 3]], from: usize, to: usize) -> Vec<[f64; 3]> {
+/// Steps `from..to` of a plunging plate; returns the forces of the last step (the GPU
+/// resume test drives the same motion).
+pub(crate) fn advance(
+    s: &mut SurfaceSolver<f32>,
+    rest: &[[f64; 3]],
+    from: usize,
+    to: usize,
+) -> Vec<[f64; 3]> {
     let mut last = Vec::new();
     for k in from..to {
         let t = k as f64;

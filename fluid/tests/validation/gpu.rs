@@ -470,7 +470,8 @@ fn gpu_field_sweep_matches_the_cpu() {
 
 /// A run on the device resumed from a checkpoint (read back from the device, loaded onto a
 /// fresh one) continues bit for bit like the uninterrupted device run: the plunging plate of
-/// [`gpu_moving_plate_force_matches_the_cpu`], checkpoint after 21 steps, 19 more.
+/// [`gpu_moving_plate_force_matches_the_cpu`] driven as contracts.rs drives it, checkpoint
+/// after 21 steps, 19 more.
 #[test]
 fn gpu_resumed_run_equals_uninterrupted_bit_for_bit() {
     let Some(gpu) = device() else { return };
@@ -488,28 +489,15 @@ fn gpu_resumed_run_equals_uninterrupted_bit_for_bit() {
         on_device(&gpu, &mut s);
         s
     };
-    let w = 2.0 * std::f64::consts::PI / 40.0;
-    let advance = |s: &mut SurfaceSolver<f32>, from: usize, to: usize| {
-        let mut last = Vec::new();
-        for k in from..to {
-            let t = k as f64;
-            let pos: Vec<[f64; 3]> = rest
-                .iter()
-                .map(|p| [p[0], p[1], p[2] + 1.5 * (w * t).cos()])
-                .collect();
-            let vel = vec![[0.0, 0.0, -1.5 * w * (w * t).sin()]; rest.len()];
-            last = s.step(&pos, &vel).unwrap().to_vec();
-        }
-        last
-    };
+    use crate::contracts::advance;
     let mut a = build();
-    advance(&mut a, 0, 21);
+    advance(&mut a, &rest, 0, 21);
     a.sync_host().unwrap();
     let checkpoint = a.state();
-    let through = advance(&mut a, 21, 40);
+    let through = advance(&mut a, &rest, 21, 40);
     let mut b = build();
     b.restore(&checkpoint).unwrap();
-    let resumed = advance(&mut b, 21, 40);
+    let resumed = advance(&mut b, &rest, 21, 40);
     assert_eq!(through, resumed);
     a.sync_host().unwrap();
     b.sync_host().unwrap();
