@@ -135,6 +135,7 @@ impl FluidSolver {
         };
         both!(&mut solver, s => s.set_check_interval(f.check_interval));
         both!(&mut solver, s => s.set_boundary_schemes(f.refill, f.momentum_exchange, f.link_ramp));
+        both!(&mut solver, s => s.set_surface_method(f.surface_method, f.immersed_iterations));
         if f.levels == 2 {
             let offset = f.fine_offset.map(|o| o as usize);
             both!(&mut solver, s => s.add_coarse_level(f.coarse_cells, offset, f.free_stream, config.memory_limit))?;

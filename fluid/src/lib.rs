@@ -5,7 +5,7 @@
 //! float32 or float64 storage from one code path, periodic boxes, body forces, a two-level grid
 //! with mass-exact coarse–fine coupling, and moving triangulated surfaces (thin plates from
 //! both sides, or closed bodies) with interpolated bounce-back and momentum-exchange forces
-//! spread to the surface nodes.
+//! spread to the surface nodes, or as an immersed boundary.
 //!
 //! # Driving it (the coordinator's fluid slave)
 //!
@@ -25,7 +25,9 @@
 //! # One fluid step ([`solver::SurfaceSolver::step`])
 //! Stage 2 of the coupled step in docs/ARCHITECTURE.md; the same numbers there and in the code:
 //! - 2.1 find the lattice links the surface cuts at its new position ([`surface`]);
-//! - 2.2 refill nodes the surface swept over since the last step ([`boundary`]);
+//! - 2.2 refill nodes the surface swept over since the last step ([`boundary`]); with the
+//!   immersed boundary instead of 2.1, 2.2 and 2.5, impose the surface's velocity on the nodes
+//!   around it ([`boundary::ImmersedScratch`]);
 //! - 2.3 with two levels, the interface work before the fine kernel: explode, and the coarse
 //!   step every other fine step ([`refinement::Refinement::before_fine`]);
 //! - 2.4 stream–collide every fine node, halo sync inside ([`kernel::aa`], [`halo`]);

@@ -11,6 +11,8 @@ pub enum Stage {
     Links,
     /// 2.2 refill of swept nodes.
     Refill,
+    /// 2.2 the immersed boundary's forcing (instead of 2.1, 2.2 and 2.5).
+    Immersed,
     /// R1 explode the coarse interface cells.
     Explode,
     /// R2 the coarse level's stream–collide.
@@ -33,9 +35,10 @@ pub enum Stage {
 
 impl Stage {
     /// Every stage, in step order.
-    pub const ALL: [Stage; 11] = [
+    pub const ALL: [Stage; 12] = [
         Stage::Links,
         Stage::Refill,
+        Stage::Immersed,
         Stage::Explode,
         Stage::CoarseKernel,
         Stage::FineKernel,
@@ -52,6 +55,7 @@ impl Stage {
         match self {
             Stage::Links => "2.1 links",
             Stage::Refill => "2.2 refill",
+            Stage::Immersed => "2.2 immersed forcing",
             Stage::Explode => "R1 explode",
             Stage::CoarseKernel => "R2 coarse kernel",
             Stage::FineKernel => "2.4 fine kernel",

@@ -3,7 +3,7 @@
 
 use crate::boundary::{
     bounce_back, bounce_stencil, find_swept_nodes, refill_nodes, refill_stencil, BounceScratch,
-    GatheredNodes, RefillInputs, Swept,
+    GatheredNodes, ImmersedScratch, RefillInputs, Swept,
 };
 use crate::device::LevelDevice;
 use crate::error::FluidError;
@@ -15,7 +15,7 @@ use crate::refinement::{CoarseState, Refinement};
 use crate::safety;
 use crate::surface::{find_crossings, Crossing};
 use serde::{Deserialize, Serialize};
-use shared::spec::{MomentumExchange, Refill};
+use shared::spec::{MomentumExchange, Refill, SurfaceMethod};
 
 /// How to build one level: grid, fluid and frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,6 +60,11 @@ pub struct SurfaceSolver<T: Stored> {
     link_changes: (usize, usize),
     /// Total force of the last step on refilled nodes and on created links.
     force_parts: [[f64; 3]; 2],
+    /// Cut links or the immersed boundary.
+    method: SurfaceMethod,
+    /// Multi-direct forcing sweeps of the immersed boundary.
+    immersed_iterations: u32,
+    immersed: ImmersedScratch,
     refill: Refill,
     exchange: MomentumExchange,
     /// Steps over which a link the surface's edge covers is ramped in (0 or 1: at once).
@@ -150,6 +155,9 @@ impl<T: Stored> SurfaceSolver<T> {
             link_changes: (0, 0),
             force_parts: [[0.0; 3]; 2],
             // The spec's defaults (docs/SPEC.md), so solvers built without a spec match.
+            method: SurfaceMethod::Links,
+            immersed_iterations: 4,
+            immersed: ImmersedScratch::default(),
             refill: Refill::Extrapolation,
             exchange: MomentumExchange::Plain,
             link_ramp: 4,
@@ -239,6 +247,14 @@ impl<T: Stored> SurfaceSolver<T> {
     /// Sets how often (in steps) the flow is scanned for NaN and Mach > 0.3; 0 disables.
     pub fn set_check_interval(&mut self, every: u64) {
         self.check_every = every;
+    }
+
+    /// Chooses how the surface imposes its velocity: cut links (the default) or the immersed
+    /// boundary with `iterations` multi-direct forcing sweeps (docs/method.md, "Immersed
+    /// boundary").
+    pub fn set_surface_method(&mut self, method: SurfaceMethod, iterations: u32) {
+        self.method = method;
+        self.immersed_iterations = iterations;
     }
 
     /// Chooses the refill of swept nodes and the momentum exchange (docs/method.md).
@@ -398,9 +414,12 @@ impl<T: Stored> SurfaceSolver<T> {
         for f in self.forces.iter_mut() {
             *f = [0.0; 3];
         }
-        // 2.1 Links cut by the surface at its new position (kept when the surface did not move).
         self.link_changes = (0, 0);
-        if !self.crossings_valid || self.previous.as_deref() != Some(&self.local[..]) {
+        let immersed = self.method == SurfaceMethod::Immersed;
+        // 2.1 Links cut by the surface at its new position (kept when the surface did not move).
+        if immersed {
+            self.crossings.clear();
+        } else if !self.crossings_valid || self.previous.as_deref() != Some(&self.local[..]) {
             let had = self.crossings_valid;
             self.crossings_valid = true;
             std::mem::swap(&mut self.crossings, &mut self.old_crossings);
@@ -431,6 +450,7 @@ impl<T: Stored> SurfaceSolver<T> {
         //     On a device, the nodes the refill reads are gathered to the host and what it
         //     writes goes back.
         self.last_refilled = match &self.previous {
+            _ if immersed => 0,
             Some(old) => {
                 let inputs = RefillInputs {
                     triangles: &self.triangles,
@@ -469,6 +489,37 @@ impl<T: Stored> SurfaceSolver<T> {
             }
         }
         self.clock.lap(Stage::Refill);
+        // 2.2 (immersed boundary, instead of 2.1, 2.2 and 2.5) the surface's velocity imposed
+        //     on the nodes around it before they collide.
+        if immersed {
+            self.immersed
+                .prepare(self.level.dims(), &self.triangles, &self.local);
+            let sweeps = self.immersed_iterations;
+            match self.device.as_deref_mut() {
+                None => {
+                    self.immersed.apply(
+                        &mut self.level,
+                        &self.triangles,
+                        velocities,
+                        sweeps,
+                        &mut self.forces,
+                    );
+                }
+                Some(d) => {
+                    self.gathered.select(self.immersed.stencil());
+                    d.gather(&mut self.gathered)?;
+                    self.immersed.apply(
+                        &mut self.gathered,
+                        &self.triangles,
+                        velocities,
+                        sweeps,
+                        &mut self.forces,
+                    );
+                    d.scatter(&self.gathered)?;
+                }
+            }
+        }
+        self.clock.lap(Stage::Immersed);
         // 2.3 With two levels the coarse level steps every other fine step and the interface
         //     is exchanged around the fine kernel (here and at 2.6).
         if let Some(r) = &mut self.refinement {
@@ -493,6 +544,7 @@ impl<T: Stored> SurfaceSolver<T> {
             &[]
         };
         let fresh = match self.device.as_deref_mut() {
+            _ if immersed => [0.0; 3],
             None => bounce_back(
                 &mut self.level,
                 &self.crossings,

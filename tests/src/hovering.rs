@@ -14,6 +14,18 @@ use std::path::Path;
 /// every link of the box that crosses the bar finds it.
 pub const SPAN: usize = 6;
 
+/// Span of the rigid bar's mesh: with cut links it reaches one node past each face of the
+/// periodic box so every link that crosses the bar finds it; an immersed boundary's markers
+/// (inside the triangles) must tile the period exactly, or the overlap would force the fluid
+/// there twice.
+pub fn mesh_span(immersed: bool) -> usize {
+    if immersed {
+        SPAN
+    } else {
+        SPAN + 2
+    }
+}
+
 /// Largest plate speed, fine units per step (Mach 0.10).
 pub const U_MAX: f64 = 0.06;
 
@@ -72,12 +84,17 @@ impl Hovering {
         ]
     }
 
-    /// Arguments of `<solid> slave …` for the rigid hovering plate.
+    /// Arguments of `<solid> slave …` for the rigid hovering plate (cut links).
     pub fn solid_args(&self) -> String {
+        self.solid_args_for(false)
+    }
+
+    /// [`Hovering::solid_args`] for cut links or the immersed boundary ([`mesh_span`]).
+    pub fn solid_args_for(&self, immersed: bool) -> String {
         format!(
             "slave --model rigid --hovering --chord {} --span {} --spacing 1",
             self.chord,
-            SPAN + 2
+            mesh_span(immersed)
         )
     }
 
@@ -115,10 +132,78 @@ impl Hovering {
     }
 }
 
+/// One step of [`Hovering::run_in_process`]: the force on the bar and the boundary's changes.
+#[derive(Debug, Clone, Copy)]
+pub struct StepRecord {
+    /// Total force (F_x, F_z).
+    pub force: [f64; 2],
+    /// (t/T, C_L, C_D), dated at the step's middle.
+    pub coefficients: [f64; 3],
+    /// Nodes refilled, links created, links destroyed (cut links only).
+    pub changes: (usize, usize, usize),
+    /// Force booked on refilled nodes and on created links ([`fluid::FluidSolver::last_force_parts`]).
+    pub parts: [[f64; 3]; 2],
+}
+
+impl Hovering {
+    /// The case driven in one process: the rigid plate's prescribed motion (the same spec,
+    /// mesh and motion as `coordinator run` with `solid slave --model rigid --hovering`)
+    /// straight into the fluid solver, with `extra` `--set`s after the case's own. Its means
+    /// and noise agree with the coupled run to 4 digits (docs/method.md).
+    pub fn run_in_process(&self, extra: &[String]) -> Result<Vec<StepRecord>, String> {
+        use shared::slave::Slave;
+        use solid::rigid::{RigidConfig, RigidSlave};
+        let mut sets = self.sets();
+        sets.extend(extra.iter().cloned());
+        let spec = shared::Spec::from_overrides(&sets).map_err(|e| e.to_string())?;
+        let immersed = spec.fluid.surface_method == shared::spec::SurfaceMethod::Immersed;
+        let span = mesh_span(immersed) as f64;
+        let config = RigidConfig::hovering(&spec, self.chord as f64, span, 1.0);
+        let mut plate = RigidSlave::new(config).map_err(|e| e.to_string())?;
+        let mesh = plate
+            .set_up(None)
+            .map_err(|e| e.to_string())?
+            .mesh
+            .ok_or("the rigid plate has no mesh")?;
+        let n = mesh.initial.len() / 6;
+        let mut fluid =
+            fluid::FluidSolver::from_spec(&spec, &mesh.triangles, n).map_err(|e| e.to_string())?;
+        let place = spec.fluid.standalone_position();
+        let (mut pos, mut vel) = (vec![[0.0; 3]; n], vec![[0.0; 3]; n]);
+        let mut state = vec![0.0; 6 * n];
+        let steps = (self.periods * self.period()).round() as u64;
+        let mut out = Vec::with_capacity(steps as usize);
+        for step in 0..steps {
+            // Fluid step n sees the plate at t = n, as in the coupled run.
+            plate.lab_surface(step as f64, &mut state);
+            for (k, s) in state.chunks_exact(6).enumerate() {
+                pos[k] = [s[0] + place[0], s[1] + place[1], s[2] + place[2]];
+                vel[k] = [s[3], s[4], s[5]];
+            }
+            let f = fluid.step(&pos, &vel).map_err(|e| e.to_string())?;
+            let (fx, fz) = f.iter().fold((0.0, 0.0), |(x, z), v| (x + v[0], z + v[2]));
+            out.push(StepRecord {
+                force: [fx, fz],
+                coefficients: self.coefficient(step as f64 + 0.5, fx, fz),
+                changes: fluid.last_boundary_changes(),
+                parts: fluid.last_force_parts(),
+            });
+        }
+        Ok(out)
+    }
+}
+
 /// Residual RMS of (C_L, C_D) over t/T = 1–3.95 about a centred running mean over T/10
 /// ([`residual_rms`]) from (t/T, C_L, C_D) rows. C_D's sign flips with the stroke, so its
 /// residual is taken on the unsigned F_x/(q · 1.4), where a reversal is no jump.
 pub fn residuals(rows: &[[f64; 3]]) -> [f64; 2] {
+    residuals_over(rows, 0.1)
+}
+
+/// [`residuals`] about a running mean over `window` (t/T) instead of T/10. T/10 keeps some of
+/// the stroke's own sharp peaks in the residual (Li et al.'s curve scores 0.053 and 0.058 on
+/// it); over T/50 the reference scores 0.003, so what remains is the step-to-step noise.
+pub fn residuals_over(rows: &[[f64; 3]], window: f64) -> [f64; 2] {
     let lift: Vec<[f64; 2]> = rows.iter().map(|r| [r[0], r[1]]).collect();
     let fx: Vec<[f64; 2]> = rows
         .iter()
@@ -130,8 +215,8 @@ pub fn residuals(rows: &[[f64; 3]]) -> [f64; 2] {
         })
         .collect();
     [
-        residual_rms(&lift, 1.0, 3.95, 0.1),
-        residual_rms(&fx, 1.0, 3.95, 0.1),
+        residual_rms(&lift, 1.0, 3.95, window),
+        residual_rms(&fx, 1.0, 3.95, window),
     ]
 }
 

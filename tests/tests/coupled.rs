@@ -544,6 +544,62 @@ fn hovering_rigid_plate_matches_li_et_al() {
     }
 }
 
+/// Issue 14 with the immersed boundary (`fluid.surface_method = "immersed"`, docs/method.md,
+/// "Immersed boundary"), driven in process at the CI size (c = 10) and at c = 16:
+/// - noise: the residual RMS of C_L and C_D about their running mean over T/50 within issue
+///   14's 0.05 at both sizes (over T/10 the stroke's own sharp peaks stay in the residual: Li
+///   et al.'s curve itself scores 0.053 and 0.058 there, 0.003 over T/50);
+/// - mean C_L within 10 % of Li et al. (2015) at c = 10;
+/// - mean C_D, 29 % high at c = 10 (the diffuse interface is a plate 1.7 nodes thick,
+///   `immersed_sheet_follows_stokes_first_problem`), converges at the method's first order:
+///   its excess over Li et al. at c = 16 is at most 0.7 of that at c = 10 (10/16 = 0.625).
+#[test]
+fn hovering_with_the_immersed_boundary_is_smooth_and_converges() {
+    use system_tests::hovering::{data_dir, reference, residuals_over, window_mean, Hovering};
+    let li = |f: &str| window_mean(&reference(&data_dir().join(f)).unwrap(), 1.0, 4.0);
+    let (li_l, li_d) = (
+        li("li_et_al_2015_flapping_liftCoefficientRe75.dat"),
+        li("li_et_al_2015_flapping_dragCoefficientRe75.dat"),
+    );
+    let set = vec!["fluid.surface_method=\"immersed\"".to_string()];
+    let mut excess = Vec::new();
+    for (chord, box_cells) in [(10, 160), (16, 256)] {
+        let h = Hovering {
+            chord,
+            box_cells,
+            periods: 4.0,
+        };
+        let c: Vec<[f64; 3]> = h
+            .run_in_process(&set)
+            .unwrap()
+            .iter()
+            .map(|r| r.coefficients)
+            .collect();
+        let lift: Vec<[f64; 2]> = c.iter().map(|r| [r[0], r[1]]).collect();
+        let drag: Vec<[f64; 2]> = c.iter().map(|r| [r[0], r[2]]).collect();
+        let (cl, cd) = (window_mean(&lift, 1.0, 4.0), window_mean(&drag, 1.0, 4.0));
+        let noise = residuals_over(&c, 0.02);
+        eprintln!("immersed hovering c = {chord}: C_L {cl:.4}, C_D {cd:.4} (Li et al. {li_l:.4}, {li_d:.4}); residual RMS over T/50 {noise:?}");
+        for (k, what) in ["C_L", "C_D"].iter().enumerate() {
+            assert!(
+                noise[k] <= 0.05,
+                "c = {chord}: {what} residual RMS {}",
+                noise[k]
+            );
+        }
+        if chord == 10 {
+            assert_within([cl, cl], [li_l, li_l], 0.10, "Li et al. 2015 (C_L)");
+        }
+        excess.push(cd - li_d);
+    }
+    assert!(
+        excess[1] <= 0.7 * excess[0],
+        "C_D excess over Li et al.: {} at c = 16 against {} at c = 10",
+        excess[1],
+        excess[0]
+    );
+}
+
 /// Hovering validation at the full size of docs/STUDIES.md (c = 16, box 16 c, 4 strokes,
 /// about 2 min on 2 cores): within 10 % of both Li et al. (2015) and Eldredge (2007).
 /// `cargo test --release -p system-tests --test coupled -- --ignored hovering_full`

@@ -3,12 +3,15 @@
 //! as plain momentum exchange (the fluid's own momentum change, so the coupled system conserves
 //! momentum to round-off), spread to the triangle's three nodes by the
 //! crossing point's barycentric weights (seed §2.1.4; docs/method.md), and the refill of
-//! nodes the surface sweeps over between two steps.
+//! nodes the surface sweeps over between two steps; or, instead of all three, the immersed
+//! boundary ([`ImmersedScratch`]).
 
 mod access;
+mod immersed;
 mod refill;
 
 pub use access::{GatheredNodes, LevelAccess};
+pub use immersed::{peskin4, ImmersedScratch};
 pub use refill::{
     find_swept_nodes, refill_nodes, refill_stencil, refill_swept_nodes, RefillInputs, Swept,
 };

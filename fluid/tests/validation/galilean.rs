@@ -4,7 +4,7 @@
 
 use crate::common::solver_in_stream;
 use fluid::surface::mesh;
-use shared::spec::{MomentumExchange, Refill};
+use shared::spec::{MomentumExchange, Refill, SurfaceMethod};
 
 const U: f64 = 0.02;
 const STEPS: usize = 800;
@@ -46,6 +46,40 @@ fn moving_plate_and_fixed_plate_in_stream_give_the_same_drag() {
     let rel = (moving - fixed).abs() / fixed.abs();
     println!("Galilean: mean drag moving {moving:.6e}, fixed {fixed:.6e}, difference {:.3} %, {refilled} node refills", 100.0 * rel);
     assert!(refilled > 0);
+    assert!(rel < 0.01, "relative difference {rel}");
+}
+
+/// The immersed boundary (docs/method.md, "Immersed boundary") keeps the Galilean check within
+/// the same 1 %: its plate moving at −U against its plate held in the stream.
+#[test]
+fn immersed_boundary_passes_the_galilean_check() {
+    let run = |moving: bool| {
+        let dims = [64, 24, 24];
+        let (verts0, tris) =
+            mesh::rectangle([40.37, 8.13, 7.91], [0.0, 8.0, 0.0], [0.0, 0.0, 8.0], 8, 8);
+        let n = verts0.len();
+        let stream = if moving { [0.0; 3] } else { [U, 0.0, 0.0] };
+        let mut s = solver_in_stream::<f64>(dims, [0.0; 3], 0.02, stream, tris, n);
+        s.set_surface_method(SurfaceMethod::Immersed, 4);
+        let vel = vec![if moving { [-U, 0.0, 0.0] } else { [0.0; 3] }; n];
+        let (mut sum, mut count) = (0.0, 0);
+        for step in 0..STEPS {
+            let shift = if moving { -U * step as f64 } else { 0.0 };
+            let pos: Vec<[f64; 3]> = verts0.iter().map(|p| [p[0] + shift, p[1], p[2]]).collect();
+            let drag: f64 = s.step(&pos, &vel).unwrap().iter().map(|v| v[0]).sum();
+            if step >= STEPS / 4 {
+                sum += drag;
+                count += 1;
+            }
+        }
+        sum / count as f64
+    };
+    let (moving, fixed) = (run(true), run(false));
+    let rel = (moving - fixed).abs() / fixed.abs();
+    println!(
+        "Galilean, immersed boundary: mean drag moving {moving:.6e}, fixed {fixed:.6e}, {:.3} %",
+        100.0 * rel
+    );
     assert!(rel < 0.01, "relative difference {rel}");
 }
 

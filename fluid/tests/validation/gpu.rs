@@ -13,6 +13,7 @@ use fluid::lattice::{Q, W};
 use fluid::level::Level;
 use fluid::solver::SurfaceSolver;
 use fluid::surface::mesh;
+use shared::spec::SurfaceMethod;
 use std::sync::Arc;
 
 /// The device, or `None` (with a note) where there is none and this is not CI.
@@ -312,25 +313,34 @@ fn gpu_poiseuille_between_off_lattice_plates() {
 /// nodes, the link ramp) on the device and on the CPU, f32: the total force on the plate
 /// agrees within 1e-4 of its size at every one of 200 steps. The boundary runs the same host
 /// code on the same stored values; what differs is the bulk kernel's f32 arithmetic (fused
-/// or not), ~1e-7 of a population per step.
+/// or not), ~1e-7 of a population per step. The same with the immersed boundary (its kernel's
+/// nodes gathered instead of the links').
 #[test]
 fn gpu_moving_plate_force_matches_the_cpu() {
     let Some(gpu) = device() else { return };
+    for method in [SurfaceMethod::Links, SurfaceMethod::Immersed] {
+        moving_plate_on_both(&gpu, method);
+    }
+}
+
+fn moving_plate_on_both(gpu: &Arc<Gpu>, method: SurfaceMethod) {
     let (rest, tris) = mesh::rectangle([12.3, 9.1, 12.2], [8.0, 0.0, 0.0], [0.0, 6.0, 0.0], 4, 3);
     let n = rest.len();
     let build = || {
-        crate::common::solver_in_stream::<f32>(
+        let mut s = crate::common::solver_in_stream::<f32>(
             [32, 24, 24],
             [0.0; 3],
             0.02,
             [0.01, 0.0, 0.0],
             tris.clone(),
             n,
-        )
+        );
+        s.set_surface_method(method, 4);
+        s
     };
     let mut cpu = build();
     let mut gpu_solver = build();
-    on_device(&gpu, &mut gpu_solver);
+    on_device(gpu, &mut gpu_solver);
     let total = |f: &[[f64; 3]]| {
         f.iter()
             .fold([0.0; 3], |a, v| [a[0] + v[0], a[1] + v[1], a[2] + v[2]])
@@ -367,8 +377,14 @@ fn gpu_moving_plate_force_matches_the_cpu() {
         let diff = (0..3).map(|i| (a[i] - b[i]).powi(2)).sum::<f64>().sqrt();
         worst = worst.max(diff / size);
     }
-    println!("GPU vs CPU plunging plate: worst relative force difference {worst:.2e} over 200 steps, {refilled} refills");
-    assert!(refilled > 0, "the test should sweep nodes");
+    println!(
+        "GPU vs CPU plunging plate, {}: worst relative force difference {worst:.2e} over 200 steps, {refilled} refills",
+        method.as_str()
+    );
+    assert!(
+        refilled > 0 || method == SurfaceMethod::Immersed,
+        "the test should sweep nodes"
+    );
     assert!(worst <= 1e-4, "{worst:e}");
     // And the whole field after 200 steps.
     gpu_solver.sync_host().unwrap();

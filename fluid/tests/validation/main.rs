@@ -8,6 +8,7 @@ mod contracts;
 mod galilean;
 #[cfg(feature = "gpu")]
 mod gpu;
+mod immersed;
 mod kernels;
 mod refinement;
 mod sphere;

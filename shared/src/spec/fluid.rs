@@ -84,6 +84,29 @@ impl Refill {
     }
 }
 
+/// How the moving surface imposes its velocity on the fluid (docs/method.md, "Immersed
+/// boundary").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SurfaceMethod {
+    /// Interpolated bounce-back on the links the surface cuts, with the refill of swept nodes
+    /// (`fluid.refill`, `fluid.momentum_exchange`, `fluid.link_ramp`).
+    Links,
+    /// Immersed boundary: the surface's velocity imposed on the nodes around it through
+    /// Peskin's 4-point kernel by multi-direct forcing (`fluid.immersed_iterations`).
+    Immersed,
+}
+
+impl SurfaceMethod {
+    /// The key's value as written in a spec.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            SurfaceMethod::Links => "links",
+            SurfaceMethod::Immersed => "immersed",
+        }
+    }
+}
+
 /// The force a cut link books on the surface (docs/method.md, "Momentum exchange").
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -210,6 +233,10 @@ pub struct FluidSpec {
     pub backend: Backend,
     /// Fluid steps between scans for NaN and Mach > 0.3 (0 disables).
     pub check_interval: u64,
+    /// How the surface imposes its velocity: cut links or an immersed boundary.
+    pub surface_method: SurfaceMethod,
+    /// Multi-direct forcing sweeps per fluid step of the immersed boundary (1–50).
+    pub immersed_iterations: u32,
     /// Refill of nodes the surface sweeps over.
     pub refill: Refill,
     /// Momentum exchange on cut links.
@@ -238,6 +265,8 @@ impl Default for FluidSpec {
             precision: Precision::F32,
             backend: Backend::Cpu,
             check_interval: 50,
+            surface_method: SurfaceMethod::Links,
+            immersed_iterations: 4,
             refill: Refill::Extrapolation,
             momentum_exchange: MomentumExchange::Plain,
             link_ramp: 4,
@@ -408,6 +437,15 @@ impl FluidSpec {
         self.check_storage(spec)?;
         if let Some(m) = self.memory_limit_gib {
             check::positive("fluid.memory_limit_gib", m)?;
+        }
+        if !(1..=50).contains(&self.immersed_iterations) {
+            return Err(SpecError::invalid(
+                "fluid.immersed_iterations",
+                format!(
+                    "must be 1 to 50 multi-direct forcing sweeps per step, got {}",
+                    self.immersed_iterations
+                ),
+            ));
         }
         if self.levels != 1 && self.levels != 2 {
             return Err(SpecError::invalid(

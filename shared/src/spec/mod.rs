@@ -18,7 +18,7 @@ pub use actuation::{ActuationKind, ActuationSpec, LeadingEdge};
 pub use error::{check, SpecError};
 pub use fluid::{
     Backend, FluidSpec, MomentumExchange, Precision, Refill, StandaloneBody, StandaloneMotion,
-    StandaloneSpec, MAX_GRID_REYNOLDS,
+    StandaloneSpec, SurfaceMethod, MAX_GRID_REYNOLDS,
 };
 pub use overrides::{apply_overrides, parse_override};
 pub use run::RunSpec;
