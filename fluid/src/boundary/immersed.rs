@@ -301,12 +301,12 @@ mod tests {
     /// add up to the triangle's and whose mean is its centroid (the sub-centroids tile it).
     #[test]
     fn markers_tile_each_triangle() {
-        let pos = [[10.2, 10.1, 10.3], [14.7, 10.1, 10.3], [10.2, 12.1, 10.3]];
+        let pos = [[10.2, 10.1, 10.3], [14.7, 10.1, 10.3], [12.45, 11.6, 10.3]];
         let mut s = ImmersedScratch::default();
         s.prepare([32, 32, 32], &[[0, 1, 2]], &pos);
         assert_eq!(s.marker_count(), 9);
         let area: f64 = s.markers.iter().map(|m| m.area).sum();
-        assert!((area - 0.5 * 4.5 * 2.0).abs() < 1e-12, "area {area}");
+        assert!((area - 0.5 * 4.5 * 1.5).abs() < 1e-12, "area {area}");
         let mut mean = [0.0; 3];
         for m in &s.markers {
             for (k, b) in m.bary.iter().enumerate() {
