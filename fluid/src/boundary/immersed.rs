@@ -86,6 +86,20 @@ pub struct ImmersedScratch {
     dims: [usize; 3],
 }
 
+impl Marker {
+    /// A per-node field (positions, velocities) at the marker: Σ b_k value_k.
+    fn on(&self, triangles: &[[u32; 3]], values: &[[f64; 3]]) -> [f64; 3] {
+        let tri = triangles[self.triangle as usize];
+        let mut out = [0.0; 3];
+        for (k, &node) in tri.iter().enumerate() {
+            for (o, v) in out.iter_mut().zip(values[node as usize]) {
+                *o += self.bary[k] * v;
+            }
+        }
+        out
+    }
+}
+
 fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
 }
@@ -135,13 +149,7 @@ impl ImmersedScratch {
         }
         self.entries.clear();
         for m in &self.markers {
-            let tri = triangles[m.triangle as usize];
-            let mut p = [0.0; 3];
-            for (k, &node) in tri.iter().enumerate() {
-                for a in 0..3 {
-                    p[a] += m.bary[k] * positions[node as usize][a];
-                }
-            }
+            let p = m.on(triangles, positions);
             let base = p.map(|v| v.floor() as i64 - 1);
             let w = [0, 1, 2].map(|a| {
                 let mut w = [0.0; 4];
@@ -203,14 +211,7 @@ impl ImmersedScratch {
         self.du.resize(self.nodes.len(), [0.0; 3]);
         self.velocity.clear();
         for m in &self.markers {
-            let tri = triangles[m.triangle as usize];
-            let mut v = [0.0; 3];
-            for (k, &node) in tri.iter().enumerate() {
-                for a in 0..3 {
-                    v[a] += m.bary[k] * velocities[node as usize][a];
-                }
-            }
-            self.velocity.push(v);
+            self.velocity.push(m.on(triangles, velocities));
         }
         let count = self.markers.len();
         self.step.clear();
