@@ -25,6 +25,7 @@ use super::LevelAccess;
 use crate::collision::equilibrium;
 use crate::lattice::Q;
 use crate::surface::{linear, wrap};
+use nalgebra::Vector3;
 
 /// Nodes in a marker's stencil (4 per axis).
 const STENCIL: usize = 64;
@@ -100,14 +101,6 @@ impl Marker {
     }
 }
 
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-
-fn norm(a: [f64; 3]) -> f64 {
-    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
-}
-
 // Components (x, y, z) of several arrays are combined side by side.
 #[allow(clippy::needless_range_loop)]
 impl ImmersedScratch {
@@ -118,16 +111,11 @@ impl ImmersedScratch {
         self.dims = dims;
         self.markers.clear();
         for (t, tri) in triangles.iter().enumerate() {
-            let [a, b, c] = tri.map(|k| positions[k as usize]);
-            let (e1, e2) = (sub(b, a), sub(c, a));
-            let longest = norm(e1).max(norm(e2)).max(norm(sub(c, b)));
+            let [a, b, c] = tri.map(|k| Vector3::from(positions[k as usize]));
+            let (e1, e2) = (b - a, c - a);
+            let longest = e1.norm().max(e2.norm()).max((c - b).norm());
             let n = (longest / MARKER_SPACING).ceil().max(1.0) as usize;
-            let cross = [
-                e1[1] * e2[2] - e1[2] * e2[1],
-                e1[2] * e2[0] - e1[0] * e2[2],
-                e1[0] * e2[1] - e1[1] * e2[0],
-            ];
-            let area = 0.5 * norm(cross) / (n * n) as f64;
+            let area = 0.5 * e1.cross(&e2).norm() / (n * n) as f64;
             // Centroids of the n² sub-triangles: n(n+1)/2 pointing like the triangle, n(n−1)/2
             // the other way; (u, v) are the weights of b and c.
             let inv = 1.0 / n as f64;

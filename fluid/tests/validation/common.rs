@@ -13,6 +13,12 @@ pub fn slope(x: &[f64], y: &[f64]) -> f64 {
     sxy / sxx
 }
 
+/// The surface `nodes` moved by `dx` along x (the translating plates of the Galilean and
+/// immersed-boundary tests).
+pub fn shifted_x(nodes: &[[f64; 3]], dx: f64) -> Vec<[f64; 3]> {
+    nodes.iter().map(|p| [p[0] + dx, p[1], p[2]]).collect()
+}
+
 /// A one-level solver for a body at rest in a uniform stream: no body force, the default
 /// memory limit, the fluid started at `free_stream` (the set-up of the sphere, refinement,
 /// contract and Galilean tests).

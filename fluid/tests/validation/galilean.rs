@@ -2,7 +2,8 @@
 //! fluid and the same plate held fixed in a uniform stream +U x̂ feel the same mean drag within
 //! 1 %. The moving case exercises the refill of nodes the plate sweeps over every step.
 
-use crate::common::solver_in_stream;
+use crate::common::{shifted_x, solver_in_stream};
+use fluid::solver::SurfaceSolver;
 use fluid::surface::mesh;
 use shared::spec::{MomentumExchange, Refill, SurfaceMethod};
 
@@ -10,25 +11,33 @@ const U: f64 = 0.02;
 const STEPS: usize = 800;
 
 fn mean_drag(moving: bool) -> (f64, usize) {
-    mean_drag_with(moving, None)
+    mean_drag_with(moving, 4, |_| {})
 }
 
-/// Mean drag with the solver's default boundary schemes, or the given (refill, exchange, ramp).
-fn mean_drag_with(moving: bool, schemes: Option<(Refill, MomentumExchange, u32)>) -> (f64, usize) {
+/// Mean drag over the last three quarters of the run and the number of node refills, for the
+/// plate meshed as `cells` × `cells` squares and the solver's schemes set by `configure`.
+fn mean_drag_with(
+    moving: bool,
+    cells: usize,
+    configure: impl Fn(&mut SurfaceSolver<f64>),
+) -> (f64, usize) {
     let dims = [64, 24, 24];
-    let (verts0, tris) =
-        mesh::rectangle([40.37, 8.13, 7.91], [0.0, 8.0, 0.0], [0.0, 0.0, 8.0], 4, 4);
+    let (verts0, tris) = mesh::rectangle(
+        [40.37, 8.13, 7.91],
+        [0.0, 8.0, 0.0],
+        [0.0, 0.0, 8.0],
+        cells,
+        cells,
+    );
     let n = verts0.len();
     let stream = if moving { [0.0; 3] } else { [U, 0.0, 0.0] };
     let mut s = solver_in_stream::<f64>(dims, [0.0; 3], 0.02, stream, tris, n);
-    if let Some((r, e, ramp)) = schemes {
-        s.set_boundary_schemes(r, e, ramp);
-    }
+    configure(&mut s);
     let vel = vec![if moving { [-U, 0.0, 0.0] } else { [0.0; 3] }; n];
     let (mut sum, mut count, mut refilled) = (0.0, 0, 0);
     for step in 0..STEPS {
         let shift = if moving { -U * step as f64 } else { 0.0 };
-        let pos: Vec<[f64; 3]> = verts0.iter().map(|p| [p[0] + shift, p[1], p[2]]).collect();
+        let pos = shifted_x(&verts0, shift);
         let drag: f64 = s.step(&pos, &vel).unwrap().iter().map(|v| v[0]).sum();
         refilled += s.last_refilled();
         if step >= STEPS / 4 {
@@ -54,25 +63,10 @@ fn moving_plate_and_fixed_plate_in_stream_give_the_same_drag() {
 #[test]
 fn immersed_boundary_passes_the_galilean_check() {
     let run = |moving: bool| {
-        let dims = [64, 24, 24];
-        let (verts0, tris) =
-            mesh::rectangle([40.37, 8.13, 7.91], [0.0, 8.0, 0.0], [0.0, 0.0, 8.0], 8, 8);
-        let n = verts0.len();
-        let stream = if moving { [0.0; 3] } else { [U, 0.0, 0.0] };
-        let mut s = solver_in_stream::<f64>(dims, [0.0; 3], 0.02, stream, tris, n);
-        s.set_surface_method(SurfaceMethod::Immersed, 4);
-        let vel = vec![if moving { [-U, 0.0, 0.0] } else { [0.0; 3] }; n];
-        let (mut sum, mut count) = (0.0, 0);
-        for step in 0..STEPS {
-            let shift = if moving { -U * step as f64 } else { 0.0 };
-            let pos: Vec<[f64; 3]> = verts0.iter().map(|p| [p[0] + shift, p[1], p[2]]).collect();
-            let drag: f64 = s.step(&pos, &vel).unwrap().iter().map(|v| v[0]).sum();
-            if step >= STEPS / 4 {
-                sum += drag;
-                count += 1;
-            }
-        }
-        sum / count as f64
+        mean_drag_with(moving, 8, |s| {
+            s.set_surface_method(SurfaceMethod::Immersed, 4)
+        })
+        .0
     };
     let (moving, fixed) = (run(true), run(false));
     let rel = (moving - fixed).abs() / fixed.abs();
@@ -91,7 +85,7 @@ fn every_boundary_scheme_passes_the_galilean_check() {
     for r in [Refill::Equilibrium, Refill::Extrapolation] {
         for e in [MomentumExchange::Plain, MomentumExchange::Galilean] {
             for ramp in [0, 4] {
-                let (moving, _) = mean_drag_with(true, Some((r, e, ramp)));
+                let (moving, _) = mean_drag_with(true, 4, |s| s.set_boundary_schemes(r, e, ramp));
                 let rel = (moving - fixed).abs() / fixed.abs();
                 println!(
                     "Galilean, refill {}, exchange {}, link ramp {ramp}: {:.3} %",

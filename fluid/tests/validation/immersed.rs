@@ -2,7 +2,7 @@
 //! boundary"): against Stokes' first problem, the momentum balance, and the smoothness of the
 //! force on a plate that crosses lattice nodes (issue 14).
 
-use crate::common::solver_in_stream;
+use crate::common::{shifted_x, solver_in_stream};
 use fluid::solver::SurfaceSolver;
 use fluid::surface::mesh;
 use shared::spec::SurfaceMethod;
@@ -84,10 +84,7 @@ fn immersed_boundary_closes_the_momentum_balance() {
     let mut impulse = [0.0; 3];
     let mut scale = 0.0;
     for step in 0..steps {
-        let pos: Vec<[f64; 3]> = verts0
-            .iter()
-            .map(|p| [p[0] - u * step as f64, p[1], p[2]])
-            .collect();
+        let pos = shifted_x(&verts0, -u * step as f64);
         for f in s.step(&pos, &vel).unwrap() {
             for a in 0..3 {
                 impulse[a] += f[a];
@@ -120,10 +117,7 @@ fn crossing_content(method: SurfaceMethod) -> (f64, f64) {
     let vel = vec![[-u, 0.0, 0.0]; n];
     let mut drag = Vec::with_capacity(steps);
     for step in 0..steps {
-        let pos: Vec<[f64; 3]> = verts0
-            .iter()
-            .map(|p| [p[0] - u * step as f64, p[1], p[2]])
-            .collect();
+        let pos = shifted_x(&verts0, -u * step as f64);
         drag.push(
             s.step(&pos, &vel)
                 .unwrap()

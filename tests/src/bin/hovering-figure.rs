@@ -2,14 +2,19 @@
 //! finished `coordinator run` of the hovering case, with Li et al. (2015), Eldredge (2007)
 //! and Wang, Birch & Dickinson's experiment (2004) from `tests/data/`.
 //!
-//! `hovering-figure RUN_DIR CHORD BOX_CELLS OUT.svg`
+//! `hovering-figure RUN_DIR CHORD BOX_CELLS OUT.svg [RUN_DIR ...]`: each run is labelled by its
+//! surface method (`fluid.surface_method` of its `summary.json`), so the cut links and the
+//! immersed boundary can be drawn over one another. A PNG of the same name is written beside
+//! the SVG.
+use plotters::coord::types::RangedCoordf64;
+use plotters::coord::Shift;
 use plotters::prelude::*;
 use system_tests::hovering::{data_dir, reference, Hovering};
 
 fn main() {
     let a: Vec<String> = std::env::args().collect();
-    if a.len() != 5 {
-        eprintln!("usage: hovering-figure RUN_DIR CHORD BOX_CELLS OUT.svg");
+    if a.len() < 5 {
+        eprintln!("usage: hovering-figure RUN_DIR CHORD BOX_CELLS OUT.svg [RUN_DIR ...]");
         std::process::exit(shared::exit::Exit::BadInput.code());
     }
     let num = |s: &str| {
@@ -23,17 +28,64 @@ fn main() {
         box_cells: num(&a[3]),
         periods: 4.0,
     };
-    if let Err(e) = draw(&h, std::path::Path::new(&a[1]), &a[4]) {
+    let runs: Vec<&std::path::Path> = std::iter::once(&a[1])
+        .chain(&a[5..])
+        .map(std::path::Path::new)
+        .collect();
+    if let Err(e) = draw(&h, &runs, &a[4]) {
         eprintln!("hovering-figure: {e}");
         std::process::exit(shared::exit::Exit::Failed.code());
     }
 }
 
-fn draw(h: &Hovering, run: &std::path::Path, out: &str) -> Result<(), Box<dyn std::error::Error>> {
-    let ours = h.coefficients(run)?;
+/// The legend's name for a run: its surface method, read from its `summary.json`.
+fn label(run: &std::path::Path) -> Result<String, String> {
+    let path = run.join("summary.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let summary: serde_json::Value =
+        serde_json::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
+    let method = summary["spec"]["fluid"]["surface_method"]
+        .as_str()
+        .unwrap_or("links");
+    Ok(match method {
+        "immersed" => "flexswim, immersed boundary".to_string(),
+        _ => "flexswim, cut links".to_string(),
+    })
+}
+
+const SIZE: (u32, u32) = (900, 700);
+
+fn draw(
+    h: &Hovering,
+    runs: &[&std::path::Path],
+    out: &str,
+) -> Result<(), Box<dyn std::error::Error>> {
+    let mut ours = Vec::new();
+    for run in runs {
+        ours.push((h.coefficients(run)?, label(run)?));
+    }
     // Text layout needs font metrics; the embedded font needs no system font.
     coordinator::study::figures::register_font()?;
-    let root = SVGBackend::new(out, (900, 700)).into_drawing_area();
+    draw_on(&SVGBackend::new(out, SIZE).into_drawing_area(), h, &ours)?;
+    let png = std::path::Path::new(out).with_extension("png");
+    let mut buf = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+    draw_on(
+        &BitMapBackend::with_buffer(&mut buf, SIZE).into_drawing_area(),
+        h,
+        &ours,
+    )?;
+    coordinator::study::figures::write_png(&png, SIZE, &buf)?;
+    Ok(())
+}
+
+fn draw_on<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    h: &Hovering,
+    ours: &[(Vec<[f64; 3]>, String)],
+) -> Result<(), Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
     root.fill(&WHITE)?;
     let panels = root.split_evenly((2, 1));
     for (k, (panel, (name, file))) in panels
@@ -54,6 +106,10 @@ fn draw(h: &Hovering, run: &std::path::Path, out: &str) -> Result<(), Box<dyn st
             .y_label_area_size(45)
             .build_cartesian_2d(0.0..4.0, -2.0..3.0)?;
         chart.configure_mesh().x_desc("t/T").y_desc(name).draw()?;
+        // The first run on top (thick red); the others first, thin, under the references.
+        for ((rows, name), color) in ours[1..].iter().zip([MAGENTA, CYAN].iter().cycle()) {
+            curve(&mut chart, rows, k, name, color.mix(0.6).stroke_width(1))?;
+        }
         let refs = [
             ("li_et_al_2015_flapping_", "Li et al. 2015 (computed)", BLUE),
             ("eldredge_2007_flapping_", "Eldredge 2007 (computed)", GREEN),
@@ -78,15 +134,7 @@ fn draw(h: &Hovering, run: &std::path::Path, out: &str) -> Result<(), Box<dyn st
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color));
             }
         }
-        chart
-            .draw_series(LineSeries::new(
-                ours.iter()
-                    .filter(|r| r[0] <= 4.0)
-                    .map(|r| (r[0], r[1 + k])),
-                RED.stroke_width(2),
-            ))?
-            .label("flexswim (LBM + rigid plate)")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], RED.stroke_width(2)));
+        curve(&mut chart, &ours[0].0, k, &ours[0].1, RED.stroke_width(2))?;
         chart
             .configure_series_labels()
             .background_style(WHITE.mix(0.8))
@@ -95,5 +143,28 @@ fn draw(h: &Hovering, run: &std::path::Path, out: &str) -> Result<(), Box<dyn st
             .draw()?;
     }
     root.present()?;
+    Ok(())
+}
+
+/// Draws column `1 + k` (C_L or C_D) of a run's coefficients against t/T, with its legend entry.
+fn curve<DB: DrawingBackend>(
+    chart: &mut ChartContext<'_, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>,
+    rows: &[[f64; 3]],
+    k: usize,
+    name: &str,
+    style: ShapeStyle,
+) -> Result<(), Box<dyn std::error::Error>>
+where
+    DB::ErrorType: 'static,
+{
+    chart
+        .draw_series(LineSeries::new(
+            rows.iter()
+                .filter(|r| r[0] <= 4.0)
+                .map(|r| (r[0], r[1 + k])),
+            style,
+        ))?
+        .label(name)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], style));
     Ok(())
 }
