@@ -22,6 +22,7 @@ use crate::error::FluidError;
 use crate::output::vtk::{self, ArrayData, DataArray, PolyData};
 use shared::protocol::{diag, DIAGNOSTIC_SLOTS};
 use shared::slave::{Role, SetUpReply, Slave, SlaveError, StepInput, StepOutput, SurfaceMesh};
+use shared::spec::SurfaceMethod;
 use shared::Spec;
 use std::path::PathBuf;
 
@@ -196,12 +197,18 @@ impl Slave for FluidSlave {
         }
         // With two levels only the fine level sees the surface: a plate that swims or drifts
         // out of the fine box's active region (inside its two ghost layers) would vanish from
-        // the flow, so the run stops and says where.
+        // the flow, so the run stops and says where. The immersed boundary's kernel reaches
+        // 2 nodes past the surface (eq. 63), so it must stay one node further in: its
+        // stencil, floor(p) − 1 … floor(p) + 2, then touches active nodes only.
         if self.spec.fluid.levels == 2 {
             let (o, n) = (self.spec.fluid.fine_origin(), self.spec.fluid.fine_cells);
+            let (lo, hi) = match self.spec.fluid.surface_method {
+                SurfaceMethod::Links => (2.0, 3.0),
+                SurfaceMethod::Immersed => (3.0, 4.0),
+            };
             if let Some((k, p)) =
                 self.positions.iter().enumerate().find(|(_, p)| {
-                    (0..3).any(|a| p[a] < o[a] + 2.0 || p[a] > o[a] + n[a] as f64 - 3.0)
+                    (0..3).any(|a| p[a] < o[a] + lo || p[a] > o[a] + n[a] as f64 - hi)
                 })
             {
                 return Err(SlaveError::Numerical {
@@ -211,8 +218,8 @@ impl Slave for FluidSlave {
                          ({:?} to {:?}): move the plate (coordinator.plate_position), let \
                          the coordinator follow the swimmer (coordinator.follow_swimmer) or \
                          match fluid.free_stream to the swimming speed",
-                        [0, 1, 2].map(|a| o[a] + 2.0),
-                        [0, 1, 2].map(|a| o[a] + n[a] as f64 - 3.0)
+                        [0, 1, 2].map(|a| o[a] + lo),
+                        [0, 1, 2].map(|a| o[a] + n[a] as f64 - hi)
                     ),
                 });
             }

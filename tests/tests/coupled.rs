@@ -269,6 +269,42 @@ const DRIFTING: &[&str] = &[
     "run.periods=4.0",
 ];
 
+/// The step at which a run's error says the fluid stopped ("… at step N …").
+fn failed_at_step(err: &str) -> u64 {
+    let tail = &err[err.find("at step ").expect(err) + "at step ".len()..];
+    let digits: String = tail.chars().take_while(|c| c.is_ascii_digit()).collect();
+    digits.parse().expect(err)
+}
+
+/// The immersed boundary's kernel reaches 2 nodes past the surface (docs/method.md eq. 63), so
+/// its plate must keep one node more from the fine box's ghost layers than the cut links': the
+/// drifting plate of the fixed frame is stopped, naming the node, before the links' plate is
+/// (it drifts about 0.02 units per step, so a node is some 50 steps).
+#[test]
+fn the_immersed_boundary_keeps_its_kernel_inside_the_fine_box() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut steps = Vec::new();
+    for (name, method) in [("links", "links"), ("immersed", "immersed")] {
+        let set = format!("fluid.surface_method=\"{method}\"");
+        let mut a = run_args(
+            &dir.path().join(name),
+            DRIFTING,
+            &["coordinator.follow_swimmer=false", &set],
+        );
+        a.push("--in-process".into());
+        let o = coordinator(&a);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert!(err.contains("left the fine box"), "{err}");
+        steps.push(failed_at_step(&err));
+    }
+    eprintln!(
+        "left the fine box at step {} (links), {} (immersed)",
+        steps[0], steps[1]
+    );
+    assert!(steps[1] + 20 < steps[0], "{steps:?}");
+}
+
 /// Following the swimmer (`coordinator.follow_swimmer`, the default for a free plate): the
 /// plate that the free stream carries out of the fine box within 4 periods when the frame is
 /// fixed (the fluid slave stops the run at step 808, naming the node that left) stays within
