@@ -269,25 +269,28 @@ const DRIFTING: &[&str] = &[
     "run.periods=4.0",
 ];
 
-/// The step at which a run's error says the fluid stopped ("… at step N …").
-fn failed_at_step(err: &str) -> u64 {
-    let tail = &err[err.find("at step ").expect(err) + "at step ".len()..];
-    let digits: String = tail.chars().take_while(|c| c.is_ascii_digit()).collect();
-    digits.parse().expect(err)
+/// The x of the node that a run's error says left the fine box ("surface node k at [x, y, z]").
+fn node_x_that_left(err: &str) -> f64 {
+    let tail = &err[err.find("surface node ").expect(err)..];
+    let tail = &tail[tail.find('[').expect(err) + 1..];
+    tail[..tail.find(',').expect(err)]
+        .trim()
+        .parse()
+        .expect(err)
 }
 
 /// The immersed boundary's kernel reaches 2 nodes past the surface (docs/method.md eq. 63), so
 /// its plate must keep one node more from the fine box's ghost layers than the cut links': the
-/// drifting plate of the fixed frame is stopped, naming the node, before the links' plate is
-/// (it drifts about 0.02 units per step, so a node is some 50 steps).
+/// drifting plate of the fixed frame is stopped, naming the node, once its trailing edge passes
+/// fine node index n − 4 (x = 54.5 here), where the links' plate goes on to n − 3 (x = 55.5).
 #[test]
 fn the_immersed_boundary_keeps_its_kernel_inside_the_fine_box() {
     let dir = tempfile::tempdir().unwrap();
-    let mut steps = Vec::new();
-    for (name, method) in [("links", "links"), ("immersed", "immersed")] {
+    let mut stopped_at = Vec::new();
+    for method in ["links", "immersed"] {
         let set = format!("fluid.surface_method=\"{method}\"");
         let mut a = run_args(
-            &dir.path().join(name),
+            &dir.path().join(method),
             DRIFTING,
             &["coordinator.follow_swimmer=false", &set],
         );
@@ -296,13 +299,12 @@ fn the_immersed_boundary_keeps_its_kernel_inside_the_fine_box() {
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(1), "{err}");
         assert!(err.contains("left the fine box"), "{err}");
-        steps.push(failed_at_step(&err));
+        stopped_at.push(node_x_that_left(&err));
     }
-    eprintln!(
-        "left the fine box at step {} (links), {} (immersed)",
-        steps[0], steps[1]
-    );
-    assert!(steps[1] + 20 < steps[0], "{steps:?}");
+    eprintln!("left the fine box at x = {stopped_at:?} (links, immersed)");
+    // Fine node j at fine_offset + j + ½ = 22.5 + j; 36 nodes; one step moves < 0.1.
+    assert!((55.5..55.6).contains(&stopped_at[0]), "{stopped_at:?}");
+    assert!((54.5..54.6).contains(&stopped_at[1]), "{stopped_at:?}");
 }
 
 /// Following the swimmer (`coordinator.follow_swimmer`, the default for a free plate): the
