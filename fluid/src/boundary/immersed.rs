@@ -24,7 +24,7 @@
 use super::LevelAccess;
 use crate::collision::equilibrium;
 use crate::lattice::Q;
-use crate::surface::{linear, wrap};
+use crate::surface::{linear, node_of, wrap};
 use nalgebra::Vector3;
 
 /// Nodes in a marker's stencil (4 per axis).
@@ -45,15 +45,6 @@ pub fn peskin4(r: f64) -> f64 {
     } else {
         0.0
     }
-}
-
-/// Coordinates of the node with linear index `l` ([`linear`]'s inverse).
-fn node_at(d: [usize; 3], l: usize) -> [i64; 3] {
-    [
-        (l % d[0]) as i64,
-        ((l / d[0]) % d[1]) as i64,
-        (l / (d[0] * d[1])) as i64,
-    ]
 }
 
 /// Longest marker spacing, as a triangle edge over its subdivisions (lattice units).
@@ -173,7 +164,7 @@ impl ImmersedScratch {
     /// Coordinates of the nodes the markers reach (valid after [`ImmersedScratch::prepare`]).
     pub fn stencil(&self) -> impl Iterator<Item = [i64; 3]> + '_ {
         let d = self.dims;
-        self.nodes.iter().map(move |&l| node_at(d, l))
+        self.nodes.iter().map(move |&l| node_of(d, l))
     }
 
     /// Stages 2–4 of the module doc on the level (or the gathered nodes) after
@@ -191,7 +182,7 @@ impl ImmersedScratch {
         self.rho.clear();
         self.u.clear();
         for &l in &self.nodes {
-            let (rho, u) = level.node_moments(node_at(d, l));
+            let (rho, u) = level.node_moments(node_of(d, l));
             self.rho.push(rho);
             self.u.push(u);
         }
@@ -235,7 +226,7 @@ impl ImmersedScratch {
             if du == [0.0; 3] {
                 continue;
             }
-            let x = node_at(d, l);
+            let x = node_of(d, l);
             let (rho, u) = (self.rho[k], self.u[k]);
             let old = equilibrium(rho - 1.0, u);
             let new = equilibrium(rho - 1.0, [u[0] + du[0], u[1] + du[1], u[2] + du[2]]);

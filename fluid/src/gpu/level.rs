@@ -9,6 +9,7 @@ use crate::error::FluidError;
 use crate::lattice::{opposite, C, CS2, Q};
 use crate::level::Level;
 use crate::moments::{FieldStats, Unstable};
+use crate::surface::node_of;
 use std::sync::Arc;
 use std::time::Instant;
 
@@ -443,8 +444,7 @@ impl<T: GpuStored> GpuLevel<T> {
             None => None,
             Some(k) => {
                 let k = k as usize;
-                let [nx, ny, _] = self.dims;
-                let cell = [k % nx, (k / nx) % ny, k / (nx * ny)];
+                let cell = self.coords(k).map(|c| c as usize);
                 self.set_slots(&[k]);
                 self.transfer(false)?;
                 let g: [f64; Q] = std::array::from_fn(|i| f64::from(self.host_vals[i]));
@@ -469,12 +469,7 @@ impl<T: GpuStored> GpuLevel<T> {
 
     /// The coordinates of device node `k` (x fastest).
     fn coords(&self, k: usize) -> [i64; 3] {
-        let [nx, ny, _] = self.dims;
-        [
-            (k % nx) as i64,
-            ((k / nx) % ny) as i64,
-            (k / (nx * ny)) as i64,
-        ]
+        node_of(self.dims, k)
     }
 
     /// The transfer's (array, device node) of f_i at each node of `nodes`, in the order of

@@ -251,6 +251,16 @@ pub fn linear(dims: [usize; 3], n: [i64; 3]) -> usize {
     n[0] as usize + dims[0] * (n[1] as usize + dims[1] * n[2] as usize)
 }
 
+/// Coordinates of the node with linear index `l` ([`linear`]'s inverse).
+#[inline]
+pub fn node_of(dims: [usize; 3], l: usize) -> [i64; 3] {
+    [
+        (l % dims[0]) as i64,
+        ((l / dims[0]) % dims[1]) as i64,
+        (l / (dims[0] * dims[1])) as i64,
+    ]
+}
+
 /// Whether the link (node, dir) is in the sorted crossing list.
 pub fn is_crossing(list: &[Crossing], key: usize, dir: u8) -> bool {
     list.binary_search_by(|c| (c.key, c.dir).cmp(&(key, dir)))
