@@ -22,6 +22,9 @@ const INNER: u32 = u32::MAX;
 /// Nodes per parallel task: the work per node is a few hundred bytes.
 const NODES_PER_TASK: usize = 512;
 
+/// How many nodes ahead a scatter prefetches the slots it will write.
+const PREFETCH_NODES: usize = 16;
+
 /// A fixed list of distinct nodes of one level and where their populations live.
 #[derive(Debug, Clone, Default)]
 pub struct NodeSet {
@@ -180,6 +183,19 @@ impl<T> SyncPtr<T> {
     }
 }
 
+/// A software prefetch of the cache line holding `p` (no-op off x86-64).
+#[inline(always)]
+fn prefetch_line<T>(p: *const T) {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: a prefetch is a hint; it never faults, whatever the address.
+    unsafe {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        _mm_prefetch::<_MM_HINT_T0>(p.cast::<i8>());
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    let _ = p;
+}
+
 impl<T: Stored> Level<T> {
     /// The 19 values of node `k` of `set`, widened to f64.
     #[inline(always)]
@@ -192,6 +208,21 @@ impl<T: Stored> Level<T> {
             *o = raw[i].to_f64();
         }
         out
+    }
+
+    /// Asks the caches for node `k`'s slots (a hint; nothing if `k` is past the set's end).
+    /// The interface stages read 19 arrays at scattered nodes, more streams than the hardware
+    /// prefetchers follow, so without it they wait on memory node by node.
+    #[inline(always)]
+    pub fn prefetch(&self, set: &NodeSet, slots: Slots, k: usize) {
+        if k >= set.len() {
+            return;
+        }
+        let idx = set.slots(slots, k, self.steps().is_multiple_of(2));
+        let raw = self.populations().raw().as_ptr();
+        for &i in &idx {
+            prefetch_line(raw.wrapping_add(i));
+        }
     }
 
     /// The values of every node of `set` into `out` (one row per node), in parallel.
@@ -229,6 +260,11 @@ impl<T: Stored> Level<T> {
             .with_min_len(NODES_PER_TASK)
             .enumerate()
             .for_each(|(k, v)| {
+                if k + PREFETCH_NODES < set.len() {
+                    for &i in &set.slots(slots, k + PREFETCH_NODES, even) {
+                        prefetch_line(base.get().wrapping_add(i).cast_const());
+                    }
+                }
                 let idx = set.slots(slots, k, even);
                 for (&i, &x) in idx.iter().zip(v) {
                     assert!(i < len);

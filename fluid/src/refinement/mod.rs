@@ -62,6 +62,11 @@ use std::collections::HashMap;
 /// Interface cells per parallel task.
 const CELLS_PER_TASK: usize = 64;
 
+/// How many interface cells ahead the stages prefetch their eight fine cells, and how many
+/// coarse nodes ahead they prefetch one coarse node.
+const PREFETCH_CELLS: usize = 8;
+const PREFETCH_NODES: usize = 16;
+
 /// Fine layers of ghost cells on each face of the fine box.
 const GHOST_LAYERS: usize = 2;
 
@@ -358,11 +363,36 @@ impl<T: Stored> Refinement<T> {
             // 1. explode (from the pre-collision coarse state): once per cell of the stencil.
             let (coarse, explode, crelax) = (&self.coarse, &self.explode, &self.coarse_relax);
             let set = &self.explode_nodes;
-            self.exploded
+            let (at_interface, beside) = self.exploded.split_at_mut(self.interface.len());
+            // The interface cells (the set's first rows) also book what they send out of the
+            // fine box, less their own density; the ghosts' part is added below once their
+            // values are known.
+            at_interface
+                .par_iter_mut()
+                .zip(self.imbalance.par_iter_mut())
+                .zip(&self.interface)
+                .with_min_len(CELLS_PER_TASK)
+                .enumerate()
+                .for_each(|(k, ((e, imb), cell))| {
+                    coarse.prefetch(set, Slots::Incoming, k + PREFETCH_NODES);
+                    let g = coarse.gather(set, Slots::Incoming, k);
+                    *e = collide(&g, explode);
+                    let c = collide(&g, crelax);
+                    *imb = (0..Q)
+                        .filter(|i| cell.to_outside & (1 << i) != 0)
+                        .map(|i| c[i])
+                        .sum::<f64>()
+                        - g.iter().sum::<f64>();
+                });
+            let first = at_interface.len();
+            beside
                 .par_iter_mut()
                 .with_min_len(CELLS_PER_TASK)
                 .enumerate()
-                .for_each(|(j, e)| *e = collide(&coarse.gather(set, Slots::Incoming, j), explode));
+                .for_each(|(j, e)| {
+                    coarse.prefetch(set, Slots::Incoming, first + j + PREFETCH_NODES);
+                    *e = collide(&coarse.gather(set, Slots::Incoming, first + j), explode);
+                });
             let (exploded, two_step) = (&self.exploded, &self.two_step);
             self.interface
                 .par_iter()
@@ -372,15 +402,6 @@ impl<T: Stored> Refinement<T> {
                 .with_min_len(CELLS_PER_TASK)
                 .enumerate()
                 .for_each(|(k, (((cell, nb), imb), ghost_values))| {
-                    let g = coarse.gather(set, Slots::Incoming, k);
-                    let c = collide(&g, crelax);
-                    // What the coarse cell sends out of the fine box, less its own density;
-                    // the ghosts' part is added below once their values are known.
-                    *imb = (0..Q)
-                        .filter(|i| cell.to_outside & (1 << i) != 0)
-                        .map(|i| c[i])
-                        .sum::<f64>()
-                        - g.iter().sum::<f64>();
                     // Linear in space: exploded populations of the two neighbours along each
                     // axis (outside: coarse; inside: restricted from fine; both valid coarse
                     // states). Sub-cell centres sit ±½ fine unit = ±¼ coarse cell from the
@@ -454,7 +475,10 @@ impl<T: Stored> Refinement<T> {
                 .par_iter_mut()
                 .with_min_len(CELLS_PER_TASK)
                 .enumerate()
-                .for_each(|(m, out)| *out = flux(&fine_mean(fine, sources, m)));
+                .for_each(|(m, out)| {
+                    prefetch_cell(fine, sources, m + PREFETCH_CELLS);
+                    *out = flux(&fine_mean(fine, sources, m));
+                });
             self.clock.lap(Stage::FirstFlux);
         }
     }
@@ -470,6 +494,8 @@ impl<T: Stored> Refinement<T> {
             .with_min_len(CELLS_PER_TASK)
             .enumerate()
             .for_each(|(k, ((cell, imb), out))| {
+                prefetch_cell(fine, ghosts, k + PREFETCH_CELLS);
+                coarse.prefetch(cells, Slots::Incoming, k + PREFETCH_CELLS);
                 let mut g = [0.0; Q];
                 let mut sums = [0.0; Q];
                 for b in 0..8 {
@@ -523,6 +549,7 @@ impl<T: Stored> Refinement<T> {
             .with_min_len(CELLS_PER_TASK)
             .enumerate()
             .for_each(|(m, (out, first))| {
+                prefetch_cell(fine, sources, m + PREFETCH_CELLS);
                 *out = collide(&two_step_mean(&fine_mean(fine, sources, m), first), relax);
             });
         self.coarse.scatter_all(
@@ -588,6 +615,15 @@ impl<T: Stored> Refinement<T> {
             }
         }
         m
+    }
+}
+
+/// Prefetches the incoming populations of the eight fine cells `8m … 8m + 7` of `sources`
+/// (the sub-cells of interface or restricted cell `m`).
+#[inline(always)]
+fn prefetch_cell<T: Stored>(fine: &Level<T>, sources: &NodeSet, m: usize) {
+    for k in 0..8 {
+        fine.prefetch(sources, Slots::Incoming, 8 * m + k);
     }
 }
 
