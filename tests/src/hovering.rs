@@ -101,25 +101,11 @@ impl Hovering {
     /// (t/T, C_L, C_D) of every step of a finished run in `dir`. The force of step n acts
     /// while the bar moves from t = n to n + 1; it is dated at the middle, n + ½.
     pub fn coefficients(&self, dir: &Path) -> Result<Vec<[f64; 3]>, String> {
-        let text = std::fs::read_to_string(dir.join("timeseries.csv"))
-            .map_err(|e| format!("{}: {e}", dir.display()))?;
-        let mut lines = text.lines();
-        let head: Vec<&str> = lines.next().ok_or("empty timeseries")?.split(',').collect();
-        let col = |name: &str| {
-            head.iter()
-                .position(|h| *h == name)
-                .ok_or(format!("no column {name}"))
-        };
-        let (ct, cx, cz) = (col("time")?, col("force_x")?, col("force_z")?);
-        lines
-            .map(|l| {
-                let v: Vec<f64> = l
-                    .split(',')
-                    .map(|s| s.parse::<f64>().map_err(|e| e.to_string()))
-                    .collect::<Result<_, _>>()?;
-                Ok(self.coefficient(v[ct] - 0.5, v[cx], v[cz]))
-            })
-            .collect()
+        let rows = timeseries_columns(dir, &["time", "force_x", "force_z"])?;
+        Ok(rows
+            .iter()
+            .map(|v| self.coefficient(v[0] - 0.5, v[1], v[2]))
+            .collect())
     }
 
     /// (t/T, C_L, C_D) of the force (F_x, F_z) on the whole bar dated at step time `t`.
@@ -273,6 +259,40 @@ pub fn residual_rms(samples: &[[f64; 2]], t0: f64, t1: f64, window: f64) -> f64 
         }
     }
     (sq / n.max(1) as f64).sqrt()
+}
+
+/// The named columns of every row of `dir/timeseries.csv`, in the order asked for.
+pub fn timeseries_columns(dir: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>, String> {
+    let path = dir.join("timeseries.csv");
+    let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut lines = text.lines();
+    let head: Vec<&str> = lines
+        .next()
+        .ok_or(format!("{}: empty", path.display()))?
+        .split(',')
+        .collect();
+    let cols = names
+        .iter()
+        .map(|n| {
+            head.iter()
+                .position(|h| h == n)
+                .ok_or(format!("{}: no column {n}", path.display()))
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+    lines
+        .enumerate()
+        .map(|(k, l)| {
+            let v: Vec<&str> = l.split(',').collect();
+            cols.iter()
+                .map(|&c| {
+                    v.get(c)
+                        .ok_or("too few fields".to_string())
+                        .and_then(|s| s.parse::<f64>().map_err(|e| format!("{s:?}: {e}")))
+                        .map_err(|e| format!("{}: line {}: {e}", path.display(), k + 2))
+                })
+                .collect()
+        })
+        .collect()
 }
 
 /// Directory of this crate's reference data.
