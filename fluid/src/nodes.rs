@@ -161,6 +161,18 @@ impl NodeSet {
     }
 }
 
+impl NodeSet {
+    /// Prefetches node `k`'s `slots` in the storage at `base` (nothing past the set's end).
+    #[inline(always)]
+    fn prefetch<T>(&self, base: *const T, slots: Slots, k: usize, even: bool) {
+        if k < self.len() {
+            for &i in &self.slots(slots, k, even) {
+                prefetch_line(base.wrapping_add(i));
+            }
+        }
+    }
+}
+
 /// Which of a node's two population sets a gather or scatter touches.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Slots {
@@ -215,14 +227,8 @@ impl<T: Stored> Level<T> {
     /// prefetchers follow, so without it they wait on memory node by node.
     #[inline(always)]
     pub fn prefetch(&self, set: &NodeSet, slots: Slots, k: usize) {
-        if k >= set.len() {
-            return;
-        }
-        let idx = set.slots(slots, k, self.steps().is_multiple_of(2));
-        let raw = self.populations().raw().as_ptr();
-        for &i in &idx {
-            prefetch_line(raw.wrapping_add(i));
-        }
+        let even = self.steps().is_multiple_of(2);
+        set.prefetch(self.populations().raw().as_ptr(), slots, k, even);
     }
 
     /// The values of every node of `set` into `out` (one row per node), in parallel.
@@ -260,11 +266,7 @@ impl<T: Stored> Level<T> {
             .with_min_len(NODES_PER_TASK)
             .enumerate()
             .for_each(|(k, v)| {
-                if k + PREFETCH_NODES < set.len() {
-                    for &i in &set.slots(slots, k + PREFETCH_NODES, even) {
-                        prefetch_line(base.get().wrapping_add(i).cast_const());
-                    }
-                }
+                set.prefetch(base.get().cast_const(), slots, k + PREFETCH_NODES, even);
                 let idx = set.slots(slots, k, even);
                 for (&i, &x) in idx.iter().zip(v) {
                     assert!(i < len);

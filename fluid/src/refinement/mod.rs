@@ -38,7 +38,8 @@
 //! these six are R1–R6 in docs/ARCHITECTURE.md).
 //!
 //! The coupling costs O(interface): every node list and its population slots are worked out
-//! once ([`crate::nodes`]), each stage runs in parallel over interface cells, and only the
+//! once ([`crate::nodes`]), each stage runs in parallel over interface cells and prefetches
+//! the scattered cells it reads a few cells ahead ([`Level::prefetch`]), and only the
 //! interior coarse cells the interface reads (those with a D3Q19 neighbour in I_c) are
 //! restricted in 6. — deeper interior cells feed nothing outside the fine box, so restricting
 //! them every coarse step (a full read of the fine level) changed no result. Their coarse
