@@ -22,8 +22,9 @@ const INNER: u32 = u32::MAX;
 /// Nodes per parallel task: the work per node is a few hundred bytes.
 const NODES_PER_TASK: usize = 512;
 
-/// How many nodes ahead a scatter prefetches the slots it will write.
-const PREFETCH_NODES: usize = 16;
+/// How many nodes ahead a pass over one node per item prefetches (the scatters here, the
+/// refinement's stage 1).
+pub(crate) const PREFETCH_NODES: usize = 16;
 
 /// A fixed list of distinct nodes of one level and where their populations live.
 #[derive(Debug, Clone, Default)]
@@ -159,9 +160,7 @@ impl NodeSet {
         }
         out
     }
-}
 
-impl NodeSet {
     /// Prefetches node `k`'s `slots` in the storage at `base` (nothing past the set's end).
     #[inline(always)]
     fn prefetch<T>(&self, base: *const T, slots: Slots, k: usize, even: bool) {

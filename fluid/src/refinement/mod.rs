@@ -53,7 +53,7 @@ use crate::collision::{collide, equilibrium, moments, tau, Relaxation};
 use crate::error::FluidError;
 use crate::lattice::{C, Q};
 use crate::level::Level;
-use crate::nodes::{NodeSet, Slots};
+use crate::nodes::{NodeSet, Slots, PREFETCH_NODES};
 use crate::profile::{Stage, StageClock};
 use crate::real::Stored;
 use rayon::prelude::*;
@@ -63,10 +63,10 @@ use std::collections::HashMap;
 /// Interface cells per parallel task.
 const CELLS_PER_TASK: usize = 64;
 
-/// How many interface cells ahead the stages prefetch their eight fine cells, and how many
-/// coarse nodes ahead they prefetch one coarse node.
+/// How many interface or restricted cells ahead the stages prefetch their eight fine cells
+/// (and, in stage 5, the coarse cell with them); passes over single coarse nodes use
+/// [`PREFETCH_NODES`].
 const PREFETCH_CELLS: usize = 8;
-const PREFETCH_NODES: usize = 16;
 
 /// Fine layers of ghost cells on each face of the fine box.
 const GHOST_LAYERS: usize = 2;
