@@ -10,7 +10,7 @@
 
 use crate::lattice::{opposite, C};
 use crate::level::Level;
-use crate::real::{Real, Stored};
+use crate::real::{Real, Stored, AVX2, PLAIN};
 use rayon::prelude::*;
 
 /// Lattice speed of sound, c_s = 1/√3.
@@ -118,7 +118,7 @@ impl RowSource {
     /// (δρ, j) of nodes x0 .. x0 + LANES, all within 1 ..= nx − 2: each lane is [`sums`] of
     /// its node, so the bits are those of [`Self::node`]. `HW`: as [`Stored::load`].
     #[inline(always)]
-    fn chunk<T: Stored, const HW: bool>(&self, raw: &[T], x0: usize) -> [Chunk; 4] {
+    fn chunk<T: Stored, const HW: u32>(&self, raw: &[T], x0: usize) -> [Chunk; 4] {
         let g: [Chunk; 19] = std::array::from_fn(|i| {
             let s = (self.start[i] as i64 + x0 as i64 - self.shift[i]) as usize;
             let row = &raw[s..s + LANES];
@@ -162,7 +162,7 @@ fn for_each_node<T: Stored>(
     let mut x = a;
     while x < b {
         if x >= 1 && x + LANES < nx && x + LANES <= b {
-            let c = src.chunk::<T, false>(raw, x);
+            let c = src.chunk::<T, PLAIN>(raw, x);
             for (l, d) in c[0].iter().enumerate() {
                 f(x + l, [*d, c[1][l], c[2][l], c[3][l]]);
             }
@@ -209,7 +209,7 @@ impl Limits {
 /// result is the same for any thread count; the arithmetic per node is whole-chunk, without
 /// branches, and the exact first unstable node is found afterwards, only in a suspect row.
 #[inline(always)]
-fn row_stats<T: Stored, const HW: bool>(
+fn row_stats<T: Stored, const HW: u32>(
     src: &RowSource,
     raw: &[T],
     (a, b): (usize, usize),
@@ -271,7 +271,7 @@ type PlaneStats = ([f64; 3], f64, Option<([usize; 3], Unstable)>);
 
 /// One z plane of [`Level::field_stats`].
 #[inline(always)]
-fn plane_stats<T: Stored, const HW: bool>(
+fn plane_stats<T: Stored, const HW: u32>(
     level: &Level<T>,
     region: Region,
     z: usize,
@@ -337,7 +337,7 @@ unsafe fn plane_stats_avx2<T: Stored>(
     z: usize,
     k: Limits,
 ) -> PlaneStats {
-    plane_stats::<T, true>(level, region, z, k)
+    plane_stats::<T, AVX2>(level, region, z, k)
 }
 
 impl<T: Stored> Level<T> {
@@ -362,7 +362,7 @@ impl<T: Stored> Level<T> {
                 return unsafe { plane_stats_avx2(self, region, z, k) };
             }
             let _ = wide;
-            plane_stats::<T, false>(self, region, z, k)
+            plane_stats::<T, PLAIN>(self, region, z, k)
         };
         let planes: Vec<_> = (0..nz).into_par_iter().map(plane).collect();
         let mut stats = FieldStats {

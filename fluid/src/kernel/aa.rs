@@ -15,7 +15,7 @@ use super::lanes::{collide_lanes, collide_lanes_where, stream_lanes, Coefficient
 use crate::collision::Relaxation;
 use crate::field::Populations;
 use crate::lattice::{opposite, C, Q};
-use crate::real::{Real, Stored};
+use crate::real::{Real, Stored, AVX2, AVX512, PLAIN};
 use rayon::prelude::*;
 
 #[derive(Clone, Copy)]
@@ -228,9 +228,9 @@ unsafe fn row_avx512<T: Stored, const F: bool>(
     // registers, so nothing spills.
     unsafe {
         if lanes_for::<T::Compute>(64) == 16 {
-            row_lanes::<T, 16, F, true>(base, c0, n, range, src, dst, p)
+            row_lanes::<T, 16, F, AVX512>(base, c0, n, range, src, dst, p)
         } else {
-            row_lanes::<T, 8, F, true>(base, c0, n, range, src, dst, p)
+            row_lanes::<T, 8, F, AVX512>(base, c0, n, range, src, dst, p)
         }
     }
 }
@@ -251,9 +251,9 @@ unsafe fn row_avx2<T: Stored, const F: bool>(
     // than one register per quantity (f32 and f64) and 40 % faster than four (those spill).
     unsafe {
         if lanes_for::<T::Compute>(32) == 8 {
-            row_lanes::<T, 16, F, true>(base, c0, n, range, src, dst, p)
+            row_lanes::<T, 16, F, AVX2>(base, c0, n, range, src, dst, p)
         } else {
-            row_lanes::<T, 8, F, true>(base, c0, n, range, src, dst, p)
+            row_lanes::<T, 8, F, AVX2>(base, c0, n, range, src, dst, p)
         }
     }
 }
@@ -269,7 +269,7 @@ unsafe fn row_generic<T: Stored, const F: bool>(
     p: &Coefficients<T::Compute>,
 ) {
     // SAFETY: forwarded contract.
-    unsafe { row_lanes::<T, 4, F, false>(base, c0, n, range, src, dst, p) }
+    unsafe { row_lanes::<T, 4, F, PLAIN>(base, c0, n, range, src, dst, p) }
 }
 
 /// Collides and streams the `n` nodes of one row starting at padded cell `c0`: chunks of `N`
@@ -281,7 +281,7 @@ unsafe fn row_generic<T: Stored, const F: bool>(
 /// `base + src[q] + c0 + x` and `base + dst[q] + c0 + x` must be in bounds, and no other thread
 /// may touch those locations during the call.
 #[inline(always)]
-unsafe fn row_lanes<T: Stored, const N: usize, const F: bool, const HW: bool>(
+unsafe fn row_lanes<T: Stored, const N: usize, const F: bool, const HW: u32>(
     base: *mut T,
     c0: usize,
     n: usize,
@@ -323,7 +323,7 @@ unsafe fn row_lanes<T: Stored, const N: usize, const F: bool, const HW: bool>(
 /// # Safety
 /// As [`row_lanes`], for these nodes.
 #[inline(always)]
-unsafe fn chunk<T: Stored, const N: usize, const F: bool, const HW: bool>(
+unsafe fn chunk<T: Stored, const N: usize, const F: bool, const HW: u32>(
     base: *mut T,
     c0: usize,
     x: usize,

@@ -48,7 +48,7 @@ impl<T: Real, const N: usize> Lanes<T, N> {
     /// # Safety
     /// As [`Stored::load`].
     #[inline(always)]
-    unsafe fn load<S: Stored<Compute = T>, const HW: bool>(p: *const S) -> Self {
+    unsafe fn load<S: Stored<Compute = T>, const HW: u32>(p: *const S) -> Self {
         // SAFETY: by the contract.
         Lanes(unsafe { S::load::<N, HW>(p) })
     }
@@ -58,7 +58,7 @@ impl<T: Real, const N: usize> Lanes<T, N> {
     /// # Safety
     /// As [`Stored::store`].
     #[inline(always)]
-    unsafe fn store<S: Stored<Compute = T>, const HW: bool>(self, p: *mut S) {
+    unsafe fn store<S: Stored<Compute = T>, const HW: u32>(self, p: *mut S) {
         // SAFETY: by the contract.
         unsafe { S::store::<N, HW>(self.0, p) }
     }
@@ -138,7 +138,7 @@ impl<T: Real> Coefficients<T> {
 /// # Safety
 /// For every `q`, `N` values from `base + src[q] + at` must be readable.
 #[inline(always)]
-unsafe fn load_all<S: Stored, const N: usize, const HW: bool>(
+unsafe fn load_all<S: Stored, const N: usize, const HW: u32>(
     base: *mut S,
     at: isize,
     src: &[isize; Q],
@@ -159,7 +159,7 @@ unsafe fn load_all<S: Stored, const N: usize, const HW: bool>(
 /// `base + dst[q] + at` writable, and no other thread may touch them during the call. All
 /// loads happen before the first store (even AA steps read and write the same slots).
 #[inline(always)]
-pub unsafe fn collide_lanes<S: Stored, const N: usize, const FORCED: bool, const HW: bool>(
+pub unsafe fn collide_lanes<S: Stored, const N: usize, const FORCED: bool, const HW: u32>(
     base: *mut S,
     at: isize,
     src: &[isize; Q],
@@ -181,7 +181,7 @@ pub unsafe fn collide_lanes<S: Stored, const N: usize, const FORCED: bool, const
 /// # Safety
 /// As [`collide_lanes`].
 #[inline(always)]
-pub unsafe fn collide_lanes_where<S: Stored, const N: usize, const FORCED: bool, const HW: bool>(
+pub unsafe fn collide_lanes_where<S: Stored, const N: usize, const FORCED: bool, const HW: u32>(
     base: *mut S,
     at: isize,
     src: &[isize; Q],

@@ -96,14 +96,14 @@ pub trait Stored: Copy + Send + Sync + Default + PartialEq + std::fmt::Debug + '
         Self::narrow(Self::Compute::from_f64(v))
     }
 
-    /// `N` consecutive stored values from `p`, widened. `HW` says the caller runs with x86's
-    /// F16C conversions enabled (the kernel's AVX2 and AVX-512 rows); formats that have a
-    /// hardware conversion use it then, with the same bits as the portable one.
+    /// `N` consecutive stored values from `p`, widened. `HW` names the instructions the caller
+    /// runs with ([`PLAIN`], [`AVX2`] or [`AVX512`]); formats that have a hardware conversion
+    /// use the widest one enabled, with the same bits as the portable one.
     ///
     /// # Safety
-    /// `p .. p + N` must be readable; `HW` only where the CPU has F16C.
+    /// `p .. p + N` must be readable; `HW` only what the CPU has.
     #[inline(always)]
-    unsafe fn load<const N: usize, const HW: bool>(p: *const Self) -> [Self::Compute; N] {
+    unsafe fn load<const N: usize, const HW: u32>(p: *const Self) -> [Self::Compute; N] {
         // SAFETY: by the contract.
         unsafe { load_each(p) }
     }
@@ -113,11 +113,19 @@ pub trait Stored: Copy + Send + Sync + Default + PartialEq + std::fmt::Debug + '
     /// # Safety
     /// `p .. p + N` must be writable and unaliased; `HW` as for [`Stored::load`].
     #[inline(always)]
-    unsafe fn store<const N: usize, const HW: bool>(v: [Self::Compute; N], p: *mut Self) {
+    unsafe fn store<const N: usize, const HW: u32>(v: [Self::Compute; N], p: *mut Self) {
         // SAFETY: by the contract.
         unsafe { store_each(v, p) }
     }
 }
+
+/// `HW` of [`Stored::load`] and [`Stored::store`]: no vector instructions assumed.
+pub(crate) const PLAIN: u32 = 0;
+/// `HW`: the caller enabled AVX2, FMA and F16C (256-bit registers).
+pub(crate) const AVX2: u32 = 256;
+/// `HW`: the caller enabled AVX-512F as well (512-bit registers, the kernel's AVX-512 rows):
+/// the 1-4-11 conversions then take sixteen values per instruction instead of eight.
+pub(crate) const AVX512: u32 = 512;
 
 /// [`Stored::load`] value by value through [`Stored::widen`]: the portable path, which the
 /// formats with a hardware path fall back to.
@@ -161,12 +169,12 @@ macro_rules! stored_as_itself {
                 v
             }
             #[inline(always)]
-            unsafe fn load<const N: usize, const HW: bool>(p: *const $t) -> [$t; N] {
+            unsafe fn load<const N: usize, const HW: u32>(p: *const $t) -> [$t; N] {
                 // SAFETY: by the contract; no alignment is assumed.
                 unsafe { std::ptr::read_unaligned(p.cast()) }
             }
             #[inline(always)]
-            unsafe fn store<const N: usize, const HW: bool>(v: [$t; N], p: *mut $t) {
+            unsafe fn store<const N: usize, const HW: u32>(v: [$t; N], p: *mut $t) {
                 // SAFETY: by the contract; no alignment is assumed.
                 unsafe { std::ptr::write_unaligned(p.cast(), v) }
             }

@@ -18,7 +18,7 @@
 //! tests check them bit for bit against `half` (binary16) and against exact rational
 //! rounding (1-4-11), and the x86 F16C path against the portable one.
 
-use super::{load_each, store_each, Stored};
+use super::{load_each, store_each, Stored, AVX2, AVX512};
 
 /// 2¹⁵, the scale of [`F16s`] (eq. H1).
 pub(crate) const SCALE: f32 = 32768.0;
@@ -142,14 +142,14 @@ impl Stored for F16s {
     }
 
     #[inline(always)]
-    unsafe fn load<const N: usize, const HW: bool>(p: *const Self) -> [f32; N] {
+    unsafe fn load<const N: usize, const HW: u32>(p: *const Self) -> [f32; N] {
         #[cfg(target_arch = "x86_64")]
-        if HW && N.is_multiple_of(8) {
+        if HW >= AVX2 && N.is_multiple_of(8) {
             use std::arch::x86_64::*;
             let mut out = [0.0f32; N];
             for k in (0..N).step_by(8) {
                 // SAFETY: p + k .. p + k + 8 is readable by the contract; F16C is enabled
-                // in the caller when HW.
+                // in the caller when HW is AVX2 or wider.
                 unsafe {
                     let h = _mm_loadu_si128(p.add(k).cast());
                     let v = _mm256_mul_ps(_mm256_cvtph_ps(h), _mm256_set1_ps(1.0 / SCALE));
@@ -163,9 +163,9 @@ impl Stored for F16s {
     }
 
     #[inline(always)]
-    unsafe fn store<const N: usize, const HW: bool>(v: [f32; N], p: *mut Self) {
+    unsafe fn store<const N: usize, const HW: u32>(v: [f32; N], p: *mut Self) {
         #[cfg(target_arch = "x86_64")]
-        if HW && N.is_multiple_of(8) {
+        if HW >= AVX2 && N.is_multiple_of(8) {
             use std::arch::x86_64::*;
             for k in (0..N).step_by(8) {
                 // SAFETY: as in `load`; p + k .. p + k + 8 is writable by the contract.
@@ -197,13 +197,23 @@ impl Stored for F16c {
     }
 
     #[inline(always)]
-    unsafe fn load<const N: usize, const HW: bool>(p: *const Self) -> [f32; N] {
+    unsafe fn load<const N: usize, const HW: u32>(p: *const Self) -> [f32; N] {
         #[cfg(target_arch = "x86_64")]
-        if HW && N.is_multiple_of(8) {
+        if HW >= AVX512 && N.is_multiple_of(16) {
+            let mut out = [0.0f32; N];
+            for k in (0..N).step_by(16) {
+                // SAFETY: p + k .. p + k + 16 is readable by the contract; AVX-512F is enabled
+                // in the caller when HW is AVX512.
+                unsafe { avx512::fp16c_to_f32x16(p.add(k).cast(), out.as_mut_ptr().add(k)) };
+            }
+            return out;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if HW >= AVX2 && N.is_multiple_of(8) {
             let mut out = [0.0f32; N];
             for k in (0..N).step_by(8) {
                 // SAFETY: p + k .. p + k + 8 is readable by the contract; AVX2 is enabled in
-                // the caller when HW.
+                // the caller when HW is AVX2 or wider.
                 unsafe { avx2::fp16c_to_f32x8(p.add(k).cast(), out.as_mut_ptr().add(k)) };
             }
             return out;
@@ -213,9 +223,17 @@ impl Stored for F16c {
     }
 
     #[inline(always)]
-    unsafe fn store<const N: usize, const HW: bool>(v: [f32; N], p: *mut Self) {
+    unsafe fn store<const N: usize, const HW: u32>(v: [f32; N], p: *mut Self) {
         #[cfg(target_arch = "x86_64")]
-        if HW && N.is_multiple_of(8) {
+        if HW >= AVX512 && N.is_multiple_of(16) {
+            for k in (0..N).step_by(16) {
+                // SAFETY: as in `load`; p + k .. p + k + 16 is writable by the contract.
+                unsafe { avx512::f32x16_to_fp16c(v.as_ptr().add(k), p.add(k).cast()) };
+            }
+            return;
+        }
+        #[cfg(target_arch = "x86_64")]
+        if HW >= AVX2 && N.is_multiple_of(8) {
             for k in (0..N).step_by(8) {
                 // SAFETY: as in `load`; p + k .. p + k + 8 is writable by the contract.
                 unsafe { avx2::f32x8_to_fp16c(v.as_ptr().add(k), p.add(k).cast()) };
@@ -286,9 +304,65 @@ mod avx2 {
     }
 }
 
+/// The same 1-4-11 conversions sixteen values at a time in AVX-512F integer operations (the
+/// kernel's AVX-512 rows hold sixteen f32 per register): the same steps as [`avx2`], so the
+/// same bits.
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use std::arch::x86_64::*;
+
+    /// # Safety
+    /// The CPU must support AVX-512F; `src .. src + 16` readable, `dst .. dst + 16` writable.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    pub unsafe fn fp16c_to_f32x16(src: *const u16, dst: *mut f32) {
+        // SAFETY: by the contract.
+        unsafe {
+            let h = _mm512_cvtepu16_epi32(_mm256_loadu_si256(src.cast()));
+            let sign = _mm512_slli_epi32::<16>(_mm512_and_si512(h, _mm512_set1_epi32(0x8000)));
+            let m = _mm512_and_si512(h, _mm512_set1_epi32(0x7FFF));
+            let normal = _mm512_add_epi32(_mm512_slli_epi32::<12>(m), _mm512_set1_epi32(112 << 23));
+            let spacing = _mm512_castsi512_ps(_mm512_set1_epi32((12 + 127 - 37) << 23));
+            let sub = _mm512_castps_si512(_mm512_mul_ps(_mm512_cvtepi32_ps(m), spacing));
+            let tiny = _mm512_cmplt_epi32_mask(m, _mm512_set1_epi32(1 << 11));
+            let mag = _mm512_mask_blend_epi32(tiny, normal, sub);
+            _mm512_storeu_si512(dst.cast(), _mm512_or_si512(mag, sign));
+        }
+    }
+
+    /// # Safety
+    /// The CPU must support AVX-512F; `src .. src + 16` readable, `dst .. dst + 16` writable.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    pub unsafe fn f32x16_to_fp16c(src: *const f32, dst: *mut u16) {
+        // SAFETY: by the contract.
+        unsafe {
+            let b = _mm512_castps_si512(_mm512_loadu_ps(src));
+            let sign = _mm512_and_si512(_mm512_srli_epi32::<16>(b), _mm512_set1_epi32(0x8000));
+            let a = _mm512_and_si512(b, _mm512_set1_epi32(0x7FFF_FFFF));
+            let odd = _mm512_and_si512(_mm512_srli_epi32::<12>(a), _mm512_set1_epi32(1));
+            let bias = _mm512_set1_epi32(0x7FF - (112 << 23));
+            let normal = _mm512_srli_epi32::<12>(_mm512_add_epi32(_mm512_add_epi32(a, bias), odd));
+            // Beyond the range (and NaN) `normal` only grows, so the clamp saturates it too.
+            let normal = _mm512_min_epu32(normal, _mm512_set1_epi32(0x7FFF));
+            let quarter = _mm512_set1_ps(0.25);
+            let sub = _mm512_sub_epi32(
+                _mm512_castps_si512(_mm512_add_ps(_mm512_castsi512_ps(a), quarter)),
+                _mm512_set1_epi32(125 << 23),
+            );
+            let tiny = _mm512_cmplt_epi32_mask(a, _mm512_set1_epi32(113 << 23));
+            let mag = _mm512_mask_blend_epi32(tiny, normal, sub);
+            // 32 → 16 bits: every value fits (≤ 0xFFFF), so truncation is exact.
+            let out = _mm512_cvtepi32_epi16(_mm512_or_si512(mag, sign));
+            _mm256_storeu_si256(dst.cast(), out);
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::real::PLAIN;
 
     /// Every f32 whose rounding the tests must see: all binary16 / 1-4-11 values, the midpoints
     /// between neighbours (the ties) and one f32 ulp either side of each, plus a spread of others.
@@ -403,59 +477,90 @@ mod tests {
         }
     }
 
-    /// The hardware paths (F16C for f16s, AVX2 integer code for f16c) give the portable
-    /// paths' bits: loads of every code, stores of every probe, 8 and 16 at a time.
+    /// The hardware paths (F16C for f16s, AVX2 and AVX-512 integer code for f16c) give the
+    /// portable paths' bits: loads of every code, stores of every probe, 8 to 32 at a time.
     #[test]
     fn hardware_conversion_equals_the_portable_one() {
         #[cfg(target_arch = "x86_64")]
         {
-            #[target_feature(enable = "avx2,f16c")]
-            unsafe fn loads<S: Stored<Compute = f32>, const N: usize>(p: &[S]) -> [[u32; N]; 2] {
-                // SAFETY: p holds at least N values; features checked by the caller.
-                let (hw, sw) = unsafe {
-                    (
-                        S::load::<N, true>(p.as_ptr()),
-                        S::load::<N, false>(p.as_ptr()),
-                    )
+            // One pair of helpers per instruction set, each compiled with its features (the
+            // conversions inline only into callers that have them).
+            macro_rules! helpers {
+                ($loads:ident, $stores:ident, $features:literal, $hw:expr) => {
+                    #[target_feature(enable = $features)]
+                    unsafe fn $loads<S: Stored<Compute = f32>, const N: usize>(
+                        p: &[S],
+                    ) -> [[u32; N]; 2] {
+                        // SAFETY: p holds at least N values; features checked by the caller.
+                        let (hw, sw) = unsafe {
+                            (
+                                S::load::<N, { $hw }>(p.as_ptr()),
+                                S::load::<N, PLAIN>(p.as_ptr()),
+                            )
+                        };
+                        [hw.map(f32::to_bits), sw.map(f32::to_bits)]
+                    }
+                    #[target_feature(enable = $features)]
+                    unsafe fn $stores<S: Stored<Compute = f32>, const N: usize>(
+                        v: [f32; N],
+                    ) -> [[S; N]; 2] {
+                        let mut out = [[S::default(); N]; 2];
+                        // SAFETY: both hold N values; features checked by the caller.
+                        unsafe {
+                            S::store::<N, { $hw }>(v, out[0].as_mut_ptr());
+                            S::store::<N, PLAIN>(v, out[1].as_mut_ptr());
+                        }
+                        out
+                    }
                 };
-                [hw.map(f32::to_bits), sw.map(f32::to_bits)]
             }
-            #[target_feature(enable = "avx2,f16c")]
-            unsafe fn stores<S: Stored<Compute = f32>, const N: usize>(v: [f32; N]) -> [[S; N]; 2] {
-                let mut out = [[S::default(); N]; 2];
-                // SAFETY: both hold N values; features checked by the caller.
-                unsafe {
-                    S::store::<N, true>(v, out[0].as_mut_ptr());
-                    S::store::<N, false>(v, out[1].as_mut_ptr());
-                }
-                out
-            }
-            fn check<S: Stored<Compute = f32>>(code: fn(u16) -> S, finite: fn(u16) -> bool) {
+            helpers!(loads_avx2, stores_avx2, "avx2,f16c", AVX2);
+            helpers!(loads_avx512, stores_avx512, "avx512f,avx2,f16c", AVX512);
+            fn check<S: Stored<Compute = f32>>(
+                code: fn(u16) -> S,
+                finite: fn(u16) -> bool,
+                wide: bool,
+            ) {
                 let codes: Vec<S> = (0..=u16::MAX).filter(|&h| finite(h)).map(code).collect();
-                for w in codes.chunks_exact(16) {
-                    // SAFETY: features detected by the caller.
-                    let [hw, sw] = unsafe { loads::<S, 16>(w) };
-                    assert_eq!(hw, sw, "{}", S::NAME);
-                    let [hw, sw] = unsafe { loads::<S, 8>(w) };
-                    assert_eq!(hw, sw, "{}", S::NAME);
+                for w in codes.chunks_exact(32) {
+                    // SAFETY: features detected by the caller (AVX-512 only when `wide`).
+                    unsafe {
+                        let [hw, sw] = loads_avx2::<S, 16>(w);
+                        assert_eq!(hw, sw, "{}", S::NAME);
+                        let [hw, sw] = loads_avx2::<S, 8>(w);
+                        assert_eq!(hw, sw, "{}", S::NAME);
+                        if wide {
+                            let [hw, sw] = loads_avx512::<S, 32>(w);
+                            assert_eq!(hw, sw, "{} AVX-512", S::NAME);
+                            let [hw, sw] = loads_avx512::<S, 16>(w);
+                            assert_eq!(hw, sw, "{} AVX-512", S::NAME);
+                        }
+                    }
                 }
                 let xs = probes(|h| code(h).widen());
                 for w in xs.chunks_exact(16) {
                     let v: [f32; 16] = std::array::from_fn(|i| w[i]);
-                    // SAFETY: features detected by the caller.
-                    let [hw, sw] = unsafe { stores::<S, 16>(v) };
                     if S::NAME == "f16s" && v.iter().any(|x| x.is_nan()) {
                         // NaN payloads may differ; that the result is NaN is checked above.
                         continue;
                     }
-                    assert_eq!(hw, sw, "{} {v:?}", S::NAME);
+                    // SAFETY: features detected by the caller (AVX-512 only when `wide`).
+                    unsafe {
+                        let [hw, sw] = stores_avx2::<S, 16>(v);
+                        assert_eq!(hw, sw, "{} {v:?}", S::NAME);
+                        if wide {
+                            let [hw, sw] = stores_avx512::<S, 16>(v);
+                            assert_eq!(hw, sw, "{} AVX-512 {v:?}", S::NAME);
+                        }
+                    }
                 }
             }
             if std::arch::is_x86_feature_detected!("f16c")
                 && std::arch::is_x86_feature_detected!("avx2")
             {
-                check(F16s, |h| h & 0x7C00 != 0x7C00);
-                check(F16c, |_| true);
+                let wide = std::arch::is_x86_feature_detected!("avx512f");
+                check(F16s, |h| h & 0x7C00 != 0x7C00, wide);
+                check(F16c, |_| true, wide);
             }
         }
     }
