@@ -8,6 +8,7 @@
 //! (½ ρ U_max² c s) / 1.2 and C_D = −sign(ẋ) F_x / (½ ρ U_max² c s) / 1.4, s the box's span
 //! (6), 1.2 and 1.4 the quasi-steady maxima the references divide by.
 
+use std::collections::HashMap;
 use std::path::Path;
 
 /// Span of the periodic box (fine nodes); the rigid mesh reaches one node past each face so
@@ -261,8 +262,9 @@ pub fn residual_rms(samples: &[[f64; 2]], t0: f64, t1: f64, window: f64) -> f64 
     (sq / n.max(1) as f64).sqrt()
 }
 
-/// The named columns of every row of `dir/timeseries.csv`, in the order asked for.
-pub fn timeseries_columns(dir: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>, String> {
+/// Every column of `dir/timeseries.csv`, by its header's name. A line whose field count is not
+/// the header's, or a field that is not a number, is an error naming the file and line.
+pub fn timeseries_table(dir: &Path) -> Result<HashMap<String, Vec<f64>>, String> {
     let path = dir.join("timeseries.csv");
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut lines = text.lines();
@@ -271,28 +273,40 @@ pub fn timeseries_columns(dir: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>, S
         .ok_or(format!("{}: empty", path.display()))?
         .split(',')
         .collect();
+    let mut cols = vec![Vec::new(); head.len()];
+    for (k, l) in lines.enumerate() {
+        let at = |e: String| format!("{}: line {}: {e}", path.display(), k + 2);
+        let v: Vec<&str> = l.split(',').collect();
+        if v.len() != head.len() {
+            return Err(at(format!(
+                "{} fields, the header has {}",
+                v.len(),
+                head.len()
+            )));
+        }
+        for (c, f) in cols.iter_mut().zip(v) {
+            c.push(f.parse::<f64>().map_err(|e| at(format!("{f:?}: {e}")))?);
+        }
+    }
+    Ok(head.into_iter().map(String::from).zip(cols).collect())
+}
+
+/// The named columns of every row of `dir/timeseries.csv`, in the order asked for.
+pub fn timeseries_columns(dir: &Path, names: &[&str]) -> Result<Vec<Vec<f64>>, String> {
+    let mut table = timeseries_table(dir)?;
     let cols = names
         .iter()
         .map(|n| {
-            head.iter()
-                .position(|h| h == n)
-                .ok_or(format!("{}: no column {n}", path.display()))
+            table.remove(*n).ok_or(format!(
+                "{}: no column {n}",
+                dir.join("timeseries.csv").display()
+            ))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    lines
-        .enumerate()
-        .map(|(k, l)| {
-            let v: Vec<&str> = l.split(',').collect();
-            cols.iter()
-                .map(|&c| {
-                    v.get(c)
-                        .ok_or("too few fields".to_string())
-                        .and_then(|s| s.parse::<f64>().map_err(|e| format!("{s:?}: {e}")))
-                        .map_err(|e| format!("{}: line {}: {e}", path.display(), k + 2))
-                })
-                .collect()
-        })
-        .collect()
+    let rows = cols.first().map_or(0, Vec::len);
+    Ok((0..rows)
+        .map(|r| cols.iter().map(|c| c[r]).collect())
+        .collect())
 }
 
 /// Directory of this crate's reference data.

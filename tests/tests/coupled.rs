@@ -82,17 +82,7 @@ fn ok(o: &Output, what: &str) {
 
 /// Columns of `timeseries.csv` by name.
 fn columns(dir: &Path) -> std::collections::HashMap<String, Vec<f64>> {
-    let text = String::from_utf8(read(&dir.join("timeseries.csv"))).unwrap();
-    let mut lines = text.lines();
-    let head: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
-    let mut cols: std::collections::HashMap<String, Vec<f64>> =
-        head.iter().map(|h| (h.clone(), Vec::new())).collect();
-    for l in lines {
-        for (h, v) in head.iter().zip(l.split(',')) {
-            cols.get_mut(h).unwrap().push(v.parse().unwrap());
-        }
-    }
-    cols
+    system_tests::hovering::timeseries_table(dir).unwrap()
 }
 
 /// Contract: the real fluid and plate as child processes over iceoryx2 give the bit-identical

@@ -460,27 +460,27 @@ fn rigid_plunge_plugs_in(name: &str, solid: &str) {
     ]);
     let o = coordinator(&args);
     assert!(o.status.success(), "{}", stderr_of(&o));
-    let csv = String::from_utf8(read(&out.join("timeseries.csv"))).unwrap();
-    let mut lines = csv.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
-    let (le_x, le_z, te_z, frame_x) = (col("le_x"), col("le_z"), col("te_z"), col("frame_x"));
+    let rows = system_tests::hovering::timeseries_columns(
+        &out,
+        &["step", "le_x", "le_z", "te_z", "frame_x"],
+    )
+    .unwrap();
     let summary: serde_json::Value =
         serde_json::from_slice(&read(&out.join("summary.json"))).unwrap();
     let a0 = summary["spec"]["actuation"]["amplitude"].as_f64().unwrap();
-    let mut n = 0;
-    for line in lines {
-        let v: Vec<f64> = line.split(',').map(|x| x.parse().unwrap()).collect();
+    for v in &rows {
+        let &[step, le_x, le_z, te_z, frame_x] = v.as_slice() else {
+            unreachable!("five columns asked for")
+        };
         // τ = 40: the rigid plate's every node is at A0 cos(2π t/τ) (A0 of the built-in case).
-        let expected = a0 * (2.0 * std::f64::consts::PI * v[0] / 40.0).cos();
-        assert!((v[le_z] - expected).abs() < 1e-12, "{line}");
-        assert!((v[te_z] - expected).abs() < 1e-12, "{line}");
+        let expected = a0 * (2.0 * std::f64::consts::PI * step / 40.0).cos();
+        assert!((le_z - expected).abs() < 1e-12, "{v:?}");
+        assert!((te_z - expected).abs() < 1e-12, "{v:?}");
         // The frame follows (free leading edge): the plate stays at rest in the lab frame,
         // grid x = lab x − X, so the leading edge is at −X in the grid.
-        assert!((v[le_x] + v[frame_x]).abs() < 1e-9, "{line}");
-        n += 1;
+        assert!((le_x + frame_x).abs() < 1e-9, "{v:?}");
     }
-    assert_eq!(n, 80);
+    assert_eq!(rows.len(), 80);
     assert_nothing_left(&id);
 }
 
