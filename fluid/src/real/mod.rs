@@ -120,12 +120,12 @@ pub trait Stored: Copy + Send + Sync + Default + PartialEq + std::fmt::Debug + '
 }
 
 /// `HW` of [`Stored::load`] and [`Stored::store`]: no vector instructions assumed.
-pub(crate) const PLAIN: u32 = 0;
+pub const PLAIN: u32 = 0;
 /// `HW`: the caller enabled AVX2, FMA and F16C (256-bit registers).
-pub(crate) const AVX2: u32 = 256;
+pub const AVX2: u32 = 256;
 /// `HW`: the caller enabled AVX-512F as well (512-bit registers, the kernel's AVX-512 rows):
 /// the 1-4-11 conversions then take sixteen values per instruction instead of eight.
-pub(crate) const AVX512: u32 = 512;
+pub const AVX512: u32 = 512;
 
 /// [`Stored::load`] value by value through [`Stored::widen`]: the portable path, which the
 /// formats with a hardware path fall back to.
