@@ -97,8 +97,9 @@ pub trait Stored: Copy + Send + Sync + Default + PartialEq + std::fmt::Debug + '
     }
 
     /// `N` consecutive stored values from `p`, widened. `HW` names the instructions the caller
-    /// runs with ([`PLAIN`], [`AVX2`] or [`AVX512`]); formats that have a hardware conversion
-    /// use the widest one enabled, with the same bits as the portable one.
+    /// runs with ([`PLAIN`], [`AVX2`] or [`AVX512`]); formats that have a vector conversion
+    /// for those instructions use it (f16s stays at 256 bits: docs/method.md, "On a
+    /// memory-bound VM"), with the same bits as the portable one.
     ///
     /// # Safety
     /// `p .. p + N` must be readable; `HW` only what the CPU has.
