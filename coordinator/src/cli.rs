@@ -90,6 +90,11 @@ struct RunArgs {
 struct ResumeArgs {
     /// The --out DIR of the interrupted run.
     dir: PathBuf,
+    /// Change how long the run goes on or what it writes from here, e.g. --set run.periods=60
+    /// (extend it) or --set run.field_interval=20 (field snapshots from now on); only these
+    /// two keys, which leave the computed state as it is (repeatable).
+    #[arg(long = "set", value_name = "KEY=VALUE")]
+    sets: Vec<String>,
     #[command(flatten)]
     slaves: SlaveArgs,
 }
@@ -213,13 +218,37 @@ fn plan_run(args: RunArgs) -> Result<RunRequest, (i32, String)> {
     })
 }
 
+/// The spec keys `coordinator resume --set` may change: how long the run goes on and which
+/// field snapshots it writes. Neither enters the state a checkpoint holds (the time series'
+/// sampling, `run.output_interval`, is the checkpoint's recorder's and stays).
+pub const RESUMABLE_KEYS: [&str; 2] = ["run.periods", "run.field_interval"];
+
 fn plan_resume(args: ResumeArgs) -> Result<RunRequest, (i32, String)> {
     let out = OutputDir::new(&args.dir);
     let (cp, _, warnings) = crate::checkpoint::read_latest(&out).map_err(bad)?;
     for w in warnings {
         eprintln!("coordinator: warning: {w}");
     }
-    let spec = Spec::from_toml_str(&cp.spec_toml, "the checkpoint's spec", &[]).map_err(bad)?;
+    for set in &args.sets {
+        let key = set.split_once('=').map_or(set.as_str(), |(k, _)| k).trim();
+        if !RESUMABLE_KEYS.contains(&key) {
+            return Err(bad(format!(
+                "--set {set}: a resumed run can change only {}; {key} would change what the \
+                 checkpoint was computed with (start a new run with `coordinator run --set`)",
+                RESUMABLE_KEYS.join(", ")
+            )));
+        }
+    }
+    let spec =
+        Spec::from_toml_str(&cp.spec_toml, "the checkpoint's spec", &args.sets).map_err(bad)?;
+    let total = (spec.run.periods * spec.actuation.period).round() as u64;
+    if !args.sets.is_empty() && total <= cp.master.step {
+        return Err(bad(format!(
+            "run.periods = {}: the run would end at step {total}, and the checkpoint is at step \
+             {}: nothing left to run",
+            spec.run.periods, cp.master.step
+        )));
+    }
     let mut plan = cp.launch.clone();
     if matches!(plan.slaves, Slaves::Processes { .. }) {
         plan.slaves = processes(&args.slaves, Some(&plan.slaves))?;

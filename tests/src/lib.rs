@@ -82,16 +82,22 @@ pub fn partial(out: &Path) -> PathBuf {
 
 /// `coordinator resume OUT --quiet --run-id RUN_ID` with the coordinator `program`, to the end.
 pub fn resume(program: &str, out: &Path, run_id: &str) -> Output {
-    run_to_end(
-        program,
-        &[
-            "resume".into(),
-            out.display().to_string(),
-            "--quiet".into(),
-            "--run-id".into(),
-            run_id.into(),
-        ],
-    )
+    resume_with(program, out, run_id, &[])
+}
+
+/// [`resume`] with `--set KEY=VALUE` for each of `sets`.
+pub fn resume_with(program: &str, out: &Path, run_id: &str, sets: &[&str]) -> Output {
+    let mut args: Vec<String> = vec![
+        "resume".into(),
+        out.display().to_string(),
+        "--quiet".into(),
+        "--run-id".into(),
+        run_id.into(),
+    ];
+    for s in sets {
+        args.extend(["--set".into(), s.to_string()]);
+    }
+    run_to_end(program, &args)
 }
 
 /// The SIGKILL half of the kill → resume scenario: starts a coordinator session with

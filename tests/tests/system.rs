@@ -216,6 +216,54 @@ fn sigint_checkpoints_and_resume_completes() {
     assert_same_results(&reference, &out);
 }
 
+/// Contract: `coordinator resume DIR --set run.periods=P` extends an interrupted run to the
+/// longer run's results, bit for bit; a key that would change the computed state, or a length
+/// that ends before the checkpoint, is refused with exit 2 naming the key, the checkpoint kept.
+#[test]
+fn resume_extends_a_run_and_refuses_other_keys() {
+    let dir = tempfile::tempdir().unwrap();
+    let reference = dir.path().join("reference");
+    reference_run(&reference, "extend-ref", MEDIUM);
+    let out = dir.path().join("extended");
+    let id = unique_run_id("extend");
+    // SHORT is MEDIUM with run.periods = 2 instead of 3.
+    let mut child = spawn_coordinator(&process_args(&out, &id, SHORT, "--step-delay-ms 15"));
+    assert!(
+        wait_until(Duration::from_secs(10), || slaves_of(&id, None).len() == 2),
+        "the slaves did not start"
+    );
+    std::thread::sleep(Duration::from_millis(300));
+    send_signal(child.id(), "INT");
+    assert_eq!(child.wait().unwrap().code(), Some(130));
+    for (set, key) in [
+        ("fluid.free_stream=[0.01, 0.0, 0.0]", "fluid.free_stream"),
+        ("run.output_interval=1", "run.output_interval"),
+        ("run.periods=0.01", "run.periods"),
+    ] {
+        let o = system_tests::resume_with(COORDINATOR, &out, &unique_run_id("extend-no"), &[set]);
+        let err = stderr_of(&o);
+        assert_eq!(o.status.code(), Some(2), "--set {set}: {err}");
+        assert!(err.contains(key), "--set {set}: {err}");
+        assert!(partial(&out).join("checkpoint.bin").exists(), "--set {set}");
+    }
+    let o = system_tests::resume_with(
+        COORDINATOR,
+        &out,
+        &unique_run_id("extend-go"),
+        &["run.periods=3"],
+    );
+    assert!(o.status.success(), "resume failed: {}", stderr_of(&o));
+    assert_same_results(&reference, &out);
+    assert!(read(&reference.join("periods.csv")) == read(&out.join("periods.csv")));
+    let spec = |d: &Path| summary_without_timing(d)["spec"].clone();
+    assert_eq!(
+        spec(&reference),
+        spec(&out),
+        "the summary records the extended spec"
+    );
+    assert_nothing_left(&id);
+}
+
 /// Signals `role`'s process mid-run and checks the coordinator's reaction, then that the
 /// same command works again right after.
 fn fault(role: &str, signal: &str) {
