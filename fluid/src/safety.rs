@@ -72,3 +72,74 @@ pub fn report_unstable(stats: &FieldStats, step: u64, name: &str) -> Result<(), 
         None => Ok(()),
     }
 }
+
+/// Nodes of the surface-holding level within this distance of an unstable node are named in
+/// its error ([`near_surface`]).
+pub const NEAR_SURFACE: f64 = 3.0;
+
+/// Adds to an unstable-flow error on the level that holds the surface the surface node nearest
+/// to the offending node, when it is within [`NEAR_SURFACE`] units (`surface`: the nodes in
+/// that level's node coordinates). A fast node next to a plate is, in the cases seen, a
+/// grid-scale plate mode fed by the explicit exchange (docs/method.md eq. 60), so the error
+/// says which key damps it. Other errors pass unchanged.
+pub fn near_surface(err: FluidError, surface: &[[f64; 3]]) -> FluidError {
+    let FluidError::Unstable {
+        step,
+        level,
+        cell,
+        what,
+    } = err
+    else {
+        return err;
+    };
+    let c = cell.map(|v| v as f64);
+    let nearest = surface
+        .iter()
+        .map(|p| ((0..3).map(|a| (p[a] - c[a]).powi(2)).sum::<f64>()).sqrt())
+        .enumerate()
+        .min_by(|a, b| a.1.total_cmp(&b.1));
+    let what = match nearest {
+        Some((k, d)) if d <= NEAR_SURFACE => format!(
+            "{what}, {d:.1} units from surface node {k}: a fast plate mode there (a light \
+             plate, or a fine plate lattice) is damped by swimmer.bending_damping (docs/SPEC.md)"
+        ),
+        _ => what,
+    };
+    FluidError::Unstable {
+        step,
+        level,
+        cell,
+        what,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn mach_stop(cell: [usize; 3]) -> FluidError {
+        FluidError::Unstable {
+            step: 7,
+            level: "fine".into(),
+            cell,
+            what: "Mach number 0.310 > 0.3".into(),
+        }
+    }
+
+    #[test]
+    fn an_unstable_node_next_to_the_surface_names_the_nearest_surface_node() {
+        let surface = [[0.0, 0.0, 0.0], [10.2, 5.0, 7.6], [12.0, 5.0, 7.0]];
+        let e = near_surface(mach_stop([10, 5, 7]), &surface).to_string();
+        assert!(
+            e.contains("node (10, 5, 7): Mach number 0.310 > 0.3"),
+            "{e}"
+        );
+        // |(0.2, 0, 0.6)| = 0.63.
+        assert!(e.contains("0.6 units from surface node 1"), "{e}");
+        assert!(e.contains("swimmer.bending_damping"), "{e}");
+        let far = near_surface(mach_stop([30, 5, 7]), &surface).to_string();
+        assert!(far.ends_with("Mach number 0.310 > 0.3"), "{far}");
+        let other = near_surface(FluidError::Device("lost".into()), &surface).to_string();
+        assert_eq!(other, "lost");
+    }
+}

@@ -74,6 +74,7 @@ pub struct SurfaceSolver<T: Stored> {
     old_ages: Vec<u32>,
     /// Bounce-back weight of each crossing (empty: all 1).
     weights: Vec<f64>,
+    /// The surface's nodes in the level's node coordinates (node j at j).
     local: Vec<[f64; 3]>,
     previous: Option<Vec<[f64; 3]>>,
     forces: Vec<[f64; 3]>,
@@ -587,10 +588,11 @@ impl<T: Stored> SurfaceSolver<T> {
         }
         // 2.7 Stop on NaN or Mach > 0.3 every `check_every` steps.
         if self.check_every > 0 && self.steps().is_multiple_of(self.check_every) {
-            match self.device.as_deref_mut() {
-                Some(d) => safety::report_unstable(&d.field_stats()?, d.steps(), "fine")?,
-                None => safety::check_flow(&self.level, "fine", Region::All)?,
-            }
+            let fine = match self.device.as_deref_mut() {
+                Some(d) => safety::report_unstable(&d.field_stats()?, d.steps(), "fine"),
+                None => safety::check_flow(&self.level, "fine", Region::All),
+            };
+            fine.map_err(|e| safety::near_surface(e, &self.local))?;
             if let Some(r) = &self.refinement {
                 // The fine level holds the flow under the fine box.
                 safety::check_flow(r.coarse(), "coarse", Region::Outside(r.interior_box()))?;
