@@ -86,6 +86,12 @@ impl Classified for AppError {
     }
 }
 
+/// The fluid steps a run of `spec` takes: `run.periods` × τ, rounded. The run loop, the
+/// resume's length check, the memory check and the study's progress all count with it.
+pub fn total_steps(spec: &Spec) -> u64 {
+    (spec.run.periods * spec.actuation.period).round() as u64
+}
+
 fn launch_error(role: Role, phase: &'static str, source: SlaveError) -> AppError {
     AppError::Master(MasterError::Slave {
         role,
@@ -359,7 +365,7 @@ fn drive<F: SlaveLink, S: SlaveLink>(
     // The files on disk restart from what the checkpoint holds (a resumed run) or from the
     // initial frame, and grow with the run.
     let mut live = LiveFiles::create(&out.work, &recorder, spec).map_err(|e| output(&e))?;
-    let total = (spec.run.periods * period).round() as u64;
+    let total = total_steps(spec);
     let policy = CheckpointPolicy::from_periods(req.plan.checkpoint_every, period);
     let mut schedule = AutoSchedule::new();
     let mut progress = Progress::new(total, master.steps_done(), period, req.quiet);

@@ -241,7 +241,7 @@ fn plan_resume(args: ResumeArgs) -> Result<RunRequest, (i32, String)> {
     }
     let spec =
         Spec::from_toml_str(&cp.spec_toml, "the checkpoint's spec", &args.sets).map_err(bad)?;
-    let total = (spec.run.periods * spec.actuation.period).round() as u64;
+    let total = app::total_steps(&spec);
     if !args.sets.is_empty() && total <= cp.master.step {
         return Err(bad(format!(
             "run.periods = {}: the run would end at step {total}, and the checkpoint is at step \

@@ -82,7 +82,7 @@ fn available_bytes() -> Option<f64> {
 
 /// Refuses a run whose samples alone would not fit in memory (`run.periods` × τ steps).
 pub fn check_length(spec: &Spec) -> Result<(), String> {
-    let steps = (spec.run.periods * spec.actuation.period).round();
+    let steps = crate::app::total_steps(spec) as f64;
     let need = steps * BYTES_PER_STEP;
     match available_bytes() {
         Some(have) if need > have => Err(format!(

@@ -254,7 +254,7 @@ pub fn plan(args: &StudyArgs) -> Result<Plan, StudyError> {
         let (mut spec, _) = load(&sets).map_err(|e| fail(&e))?;
         if study.vorticity {
             // One field snapshot, at the last step (the steady state).
-            let steps = (spec.run.periods * spec.actuation.period).round() as u64;
+            let steps = crate::app::total_steps(&spec);
             sets.push(format!("run.field_interval={}", steps.max(1)));
             spec = load(&sets).map_err(|e| fail(&e))?.0;
         }
@@ -272,7 +272,7 @@ pub fn plan(args: &StudyArgs) -> Result<Plan, StudyError> {
         ]);
         run_args.extend(slave_flags(args));
         planned.push(PlannedCase {
-            steps: (spec.run.periods * spec.actuation.period).round() as u64,
+            steps: crate::app::total_steps(&spec),
             spec: serde_json::to_value(&spec).map_err(|e| StudyError::Output(e.to_string()))?,
             case,
             dir,
