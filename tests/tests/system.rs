@@ -191,6 +191,19 @@ fn resume_after_sigkill_equals_uninterrupted() {
     assert_nothing_left(&id);
 }
 
+/// Runs `case` into `out` with test-double slaves stepping every 15 ms, SIGINTs the
+/// coordinator 300 ms after both slaves are up, and checks that it exits with 130.
+fn interrupt_mid_run(out: &Path, id: &str, case: &[&str]) {
+    let mut child = spawn_coordinator(&process_args(out, id, case, "--step-delay-ms 15"));
+    assert!(
+        wait_until(Duration::from_secs(10), || slaves_of(id, None).len() == 2),
+        "the slaves did not start"
+    );
+    std::thread::sleep(Duration::from_millis(300));
+    send_signal(child.id(), "INT");
+    assert_eq!(child.wait().unwrap().code(), Some(130));
+}
+
 /// Contract: SIGINT writes a checkpoint, stops the slaves and exits with 130; resuming gives
 /// the uninterrupted results bit for bit.
 #[test]
@@ -200,15 +213,7 @@ fn sigint_checkpoints_and_resume_completes() {
     reference_run(&reference, "sigint-ref", MEDIUM);
     let out = dir.path().join("interrupted");
     let id = unique_run_id("sigint");
-    let mut child = spawn_coordinator(&process_args(&out, &id, MEDIUM, "--step-delay-ms 15"));
-    assert!(
-        wait_until(Duration::from_secs(10), || slaves_of(&id, None).len() == 2),
-        "the slaves did not start"
-    );
-    std::thread::sleep(Duration::from_millis(300));
-    send_signal(child.id(), "INT");
-    let status = child.wait().unwrap();
-    assert_eq!(status.code(), Some(130));
+    interrupt_mid_run(&out, &id, MEDIUM);
     assert!(partial(&out).join("checkpoint.bin").exists());
     assert_nothing_left(&id);
     let o = resume(&out, "sigint-continue");
@@ -227,14 +232,7 @@ fn resume_extends_a_run_and_refuses_other_keys() {
     let out = dir.path().join("extended");
     let id = unique_run_id("extend");
     // SHORT is MEDIUM with run.periods = 2 instead of 3.
-    let mut child = spawn_coordinator(&process_args(&out, &id, SHORT, "--step-delay-ms 15"));
-    assert!(
-        wait_until(Duration::from_secs(10), || slaves_of(&id, None).len() == 2),
-        "the slaves did not start"
-    );
-    std::thread::sleep(Duration::from_millis(300));
-    send_signal(child.id(), "INT");
-    assert_eq!(child.wait().unwrap().code(), Some(130));
+    interrupt_mid_run(&out, &id, SHORT);
     for (set, key) in [
         ("fluid.free_stream=[0.01, 0.0, 0.0]", "fluid.free_stream"),
         ("run.output_interval=1", "run.output_interval"),
