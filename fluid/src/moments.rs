@@ -79,6 +79,8 @@ const LANES: usize = 8;
 struct RowSource {
     start: [usize; 19],
     shift: [i64; 19],
+    /// `start[i] − shift[i]`: f_i(x) = `raw[offset[i] + x]` between the ends.
+    offset: [isize; 19],
     nx: usize,
 }
 
@@ -101,7 +103,13 @@ impl RowSource {
                 shift[i] = i64::from(c[0]);
             }
         }
-        RowSource { start, shift, nx }
+        let offset = std::array::from_fn(|i| start[i] as isize - shift[i] as isize);
+        RowSource {
+            start,
+            shift,
+            offset,
+            nx,
+        }
     }
 
     /// (δρ, j) of node x, any x of the row.
@@ -119,6 +127,10 @@ impl RowSource {
     /// its node, so the bits are those of [`Self::node`]. `HW`: as [`Stored::load`].
     #[inline(always)]
     fn chunk<T: Stored, const HW: u32>(&self, raw: &[T], x0: usize) -> [Chunk; 4] {
+        // The kernel's software prefetch: the hardware prefetchers alone keep too few of the
+        // 19 streams in flight (on 18 Dec's Skylake-SP VM the sweep gained 25 % in f64 and
+        // 8 % in f32, docs/method.md).
+        crate::kernel::aa::prefetch(raw.as_ptr(), &self.offset, x0 as isize);
         let g: [Chunk; 19] = std::array::from_fn(|i| {
             let s = (self.start[i] as i64 + x0 as i64 - self.shift[i]) as usize;
             let row = &raw[s..s + LANES];

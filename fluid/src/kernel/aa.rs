@@ -353,8 +353,9 @@ const PREFETCH_BYTES: usize = 512;
 
 /// Requests, for every direction, the cache line [`PREFETCH_BYTES`] ahead of `at` (the loads
 /// of an AA step and its stores hit the same lines, so the loads' lines are all it needs).
+/// The field sweep (`crate::moments`) reads its rows through it too.
 #[inline(always)]
-fn prefetch<T: Stored>(base: *mut T, src: &[isize; Q], at: isize) {
+pub(crate) fn prefetch<T: Stored>(base: *const T, src: &[isize; Q], at: isize) {
     let ahead = (PREFETCH_BYTES / T::BYTES) as isize;
     for &s in src {
         // Running past the row (into the halo, padding or the next row) is harmless;
