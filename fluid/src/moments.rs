@@ -128,8 +128,8 @@ impl RowSource {
     #[inline(always)]
     fn chunk<T: Stored, const HW: u32>(&self, raw: &[T], x0: usize) -> [Chunk; 4] {
         // The kernel's software prefetch: the hardware prefetchers alone keep too few of the
-        // 19 streams in flight (on 18 Dec's Skylake-SP VM the sweep gained 25 % in f64 and
-        // 8 % in f32, docs/method.md).
+        // 19 streams in flight (on 18 Dec's Skylake-SP VM: f64 25 % faster, f32 within the
+        // noise; docs/method.md).
         crate::kernel::aa::prefetch(raw.as_ptr(), &self.offset, x0 as isize);
         let g: [Chunk; 19] = std::array::from_fn(|i| {
             let s = (self.start[i] as i64 + x0 as i64 - self.shift[i]) as usize;
