@@ -132,7 +132,7 @@ impl RowSource {
         // noise; docs/method.md).
         crate::kernel::aa::prefetch(raw.as_ptr(), &self.offset, x0 as isize);
         let g: [Chunk; 19] = std::array::from_fn(|i| {
-            let s = (self.start[i] as i64 + x0 as i64 - self.shift[i]) as usize;
+            let s = (self.offset[i] + x0 as isize) as usize;
             let row = &raw[s..s + LANES];
             // SAFETY: `row` holds LANES values; HW only where the caller enabled F16C.
             unsafe { T::load::<LANES, HW>(row.as_ptr()) }.map(Real::to_f64)
