@@ -1,10 +1,11 @@
 //! The study's figures, `figures/<name>.svg` and `.png`: the figure's quantities against its
 //! x (an axis or a quantity) over the finished, steady cases that match its `where`, one
-//! curve per point of its `series` axis, with axis titles, units and a legend. The PNG is
+//! curve per point of its `series` axis, with axis titles, units and a legend; or, with
+//! x = `period`, each finished case's quantities period by period, one curve per case. The PNG is
 //! drawn into a buffer by plotters' bitmap backend (text with the embedded DejaVu Sans, so no
 //! system font is needed) and encoded with `png`.
 
-use super::file::{Figure, Study};
+use super::file::{Figure, Study, PERIOD_X};
 use super::results::{quantity_label, Row};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -25,6 +26,9 @@ pub struct Curve {
 /// The curves of `fig` from `rows`.
 pub fn curves(study: &Study, fig: &Figure, rows: &[Row]) -> Vec<Curve> {
     let axis_index = |n: &str| study.axes.iter().position(|a| a.name == n);
+    if fig.x == PERIOD_X && axis_index(&fig.x).is_none() {
+        return history(study, fig, rows);
+    }
     let series = fig.series.as_deref().and_then(axis_index);
     let groups: Vec<Option<usize>> = match series {
         Some(k) => (0..study.axes[k].values.len()).map(Some).collect(),
@@ -69,6 +73,34 @@ pub fn curves(study: &Study, fig: &Figure, rows: &[Row]) -> Vec<Curve> {
     out
 }
 
+/// A figure over [`PERIOD_X`]: per quantity, one curve per finished case that `where` selects,
+/// its values period by period.
+fn history(study: &Study, fig: &Figure, rows: &[Row]) -> Vec<Curve> {
+    let mut out = Vec::new();
+    for q in &fig.y {
+        for r in rows
+            .iter()
+            .filter(|r| study.matches(&r.case.point, &fig.filter))
+        {
+            let points: Vec<(f64, f64)> = r
+                .per_period(q)
+                .into_iter()
+                .filter(|(_, y)| y.is_finite())
+                .collect();
+            if points.is_empty() {
+                continue;
+            }
+            let legend = if fig.y.len() > 1 {
+                format!("{}, {}", quantity_label(q), r.case.id)
+            } else {
+                r.case.id.clone()
+            };
+            out.push(Curve { legend, points });
+        }
+    }
+    out
+}
+
 fn span(values: impl Iterator<Item = f64>) -> std::ops::Range<f64> {
     let (lo, hi) = values.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| {
         (lo.min(v), hi.max(v))
@@ -98,7 +130,8 @@ where
     let xs = span(all().map(|p| p.0));
     let ys = span(all().map(|p| p.1));
     let caption = if all().next().is_none() {
-        format!("{} (no finished steady case yet)", fig.title)
+        let what = if fig.x == PERIOD_X { "" } else { " steady" };
+        format!("{} (no finished{what} case yet)", fig.title)
     } else {
         fig.title.clone()
     };
@@ -113,6 +146,7 @@ where
             .clone()
             .unwrap_or_else(|| match study.axes.iter().find(|a| a.name == fig.x) {
                 Some(a) => a.label.clone(),
+                None if fig.x == PERIOD_X => "period (t/T at its end)".into(),
                 None => quantity_label(&fig.x),
             });
     let y_desc = fig.y_label.clone().unwrap_or_else(|| {
@@ -230,5 +264,58 @@ mod tests {
         assert_eq!(c[0].legend, "T = 0.5");
         assert_eq!(c[0].points, [(0.5, 1.0), (1.5, 0.0)]);
         assert_eq!(c[1].points, [(1.5, 10.0)]);
+    }
+
+    /// x = "period": one curve per finished case that `where` selects, its per-period values
+    /// numbered from 1, a pending case and a non-finite value left out, vectors split.
+    #[test]
+    fn history_draws_each_finished_case_period_by_period() {
+        let study = Study::parse(
+            "[study]\n[base]\nswimmer = { mass_ratio = 1.0, frequency_ratio = 1.1 }\n\
+             [[axis]]\nname = \"phi\"\nkey = \"swimmer.frequency_ratio\"\nvalues = [1.1, 1.7, 2.0]\n\
+             [[axis]]\nname = \"e\"\nkey = \"actuation.leading_edge\"\nvalues = [\"free\", \"held\"]\n\
+             [[figure]]\nname = \"h\"\nx = \"period\"\ny = [\"U_over_U0\", \"mean_force_over_F0_z\"]\n\
+             where = { e = \"free\" }\n",
+            Path::new("t.toml"),
+        )
+        .unwrap();
+        let rows: Vec<Row> = study
+            .cases()
+            .into_iter()
+            .map(|case| {
+                let phi = case.point[0];
+                let state = if phi == 2 {
+                    CaseState::Pending
+                } else {
+                    let per_period: Vec<_> = (0..3)
+                        .map(|k| {
+                            let u = if (phi, k) == (1, 1) {
+                                f64::NAN
+                            } else {
+                                k as f64 + 0.1 * phi as f64
+                            };
+                            serde_json::json!({ "period": k, "U_over_U0": u,
+                                "mean_force_over_F0": [0.0, 0.0, -(k as f64)] })
+                        })
+                        .collect();
+                    CaseState::Done(serde_json::json!({ "per_period": per_period, "steady": null }))
+                };
+                Row { case, state }
+            })
+            .collect();
+        let c = curves(&study, &study.figures[0], &rows);
+        let legends: Vec<&str> = c.iter().map(|c| c.legend.as_str()).collect();
+        assert_eq!(
+            legends,
+            [
+                "U/U0 (body lengths per period), phi=1.1,e=free",
+                "U/U0 (body lengths per period), phi=1.7,e=free",
+                "mean F_z / F0 (lift), phi=1.1,e=free",
+                "mean F_z / F0 (lift), phi=1.7,e=free",
+            ]
+        );
+        assert_eq!(c[0].points, [(1.0, 0.0), (2.0, 1.0), (3.0, 2.0)]);
+        assert_eq!(c[1].points, [(1.0, 0.1), (3.0, 2.1)]);
+        assert_eq!(c[3].points, [(1.0, -0.0), (2.0, -1.0), (3.0, -2.0)]);
     }
 }

@@ -126,8 +126,12 @@ impl Axis {
     }
 }
 
-/// A figure: `y` quantities against `x` (an axis or a quantity), one curve per value of
-/// `series` (an axis), over the cases whose axis labels match `filter`.
+/// The `x` of a figure that draws its quantities period by period, one curve per case (how a
+/// case approached its steady state), unless an axis has that name.
+pub const PERIOD_X: &str = "period";
+
+/// A figure: `y` quantities against `x` (an axis, a quantity or [`PERIOD_X`]), one curve per
+/// value of `series` (an axis), over the cases whose axis labels match `filter`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Figure {
     /// File stem in `figures/`.
@@ -522,10 +526,20 @@ impl Study {
             }
             let is_axis = |n: &str| axes.iter().any(|a| a.name == n);
             let is_quantity = |n: &str| QUANTITIES.contains(&n);
-            if !is_axis(&f.x) && !is_quantity(&f.x) {
+            let history = f.x == PERIOD_X && !is_axis(&f.x);
+            if !history && !is_axis(&f.x) && !is_quantity(&f.x) {
                 return Err(err(
                     &at("x"),
-                    format!("{:?} is neither an axis nor a quantity", f.x),
+                    format!("{:?} is neither an axis, a quantity nor {PERIOD_X:?}", f.x),
+                ));
+            }
+            if history && f.series.is_some() {
+                return Err(err(
+                    &at("series"),
+                    format!(
+                        "a figure over x = {PERIOD_X:?} draws one curve per case: choose \
+                         the cases with `where`"
+                    ),
                 ));
             }
             if let Some(a) = axes.iter().find(|a| a.name == f.x) {
@@ -701,6 +715,7 @@ mod tests {
             (&format!("{HEAD}[[axis]]\nname = \"a\"\nkey = \"mass_ratio\"\nvalues = [1]\n"), "axis[0].key"),
             (&format!("{HEAD}[[axis]]\nname = \"a\"\nkey = \"swimmer.mass_ratio\"\nvalues = [1.0]\nfoo = 1\n"), "axis[0].foo"),
             (&format!("{HEAD}[[figure]]\nname = \"f\"\nx = \"nope\"\ny = \"U_over_U0\"\n"), "figure[0].x"),
+            (&format!("{HEAD}[[axis]]\nname = \"a\"\nkey = \"swimmer.mass_ratio\"\nvalues = [1.0]\n[[figure]]\nname = \"f\"\nx = \"period\"\ny = \"U_over_U0\"\nseries = \"a\"\n"), "figure[0].series"),
             ("[study]\nperiods = 2\nquantities = [\"speed\"]\n[base]\n", "study.quantities[0]"),
             ("[study]\nperiods = 2\n", "study.base"),
         ];

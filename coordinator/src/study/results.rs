@@ -72,6 +72,21 @@ impl Row {
             _ => None,
         }
     }
+
+    /// (period number, value of `q`) for each period of `summary.json`'s `per_period`, if the
+    /// case finished: period k (from 0) ends at t/T = k + 1, which is its number here.
+    pub fn per_period(&self, q: &str) -> Vec<(f64, f64)> {
+        let CaseState::Done(s) = &self.state else {
+            return Vec::new();
+        };
+        let Some(periods) = s.get("per_period").and_then(Value::as_array) else {
+            return Vec::new();
+        };
+        periods
+            .iter()
+            .filter_map(|p| Some((p.get("period")?.as_f64()? + 1.0, quantity(p, q)?)))
+            .collect()
+    }
 }
 
 fn status(state: &CaseState) -> &'static str {
