@@ -5,7 +5,7 @@
 //! drawn into a buffer by plotters' bitmap backend (text with the embedded DejaVu Sans, so no
 //! system font is needed) and encoded with `png`.
 
-use super::file::{Figure, Study, PERIOD_X};
+use super::file::{Figure, Study};
 use super::results::{quantity_label, Row};
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -26,7 +26,7 @@ pub struct Curve {
 /// The curves of `fig` from `rows`.
 pub fn curves(study: &Study, fig: &Figure, rows: &[Row]) -> Vec<Curve> {
     let axis_index = |n: &str| study.axes.iter().position(|a| a.name == n);
-    if fig.x == PERIOD_X && axis_index(&fig.x).is_none() {
+    if fig.by_period {
         return history(study, fig, rows);
     }
     let series = fig.series.as_deref().and_then(axis_index);
@@ -73,7 +73,7 @@ pub fn curves(study: &Study, fig: &Figure, rows: &[Row]) -> Vec<Curve> {
     out
 }
 
-/// A figure over [`PERIOD_X`]: per quantity, one curve per finished case that `where` selects,
+/// A figure over [`super::file::PERIOD_X`]: per quantity, one curve per finished case that `where` selects,
 /// its values period by period.
 fn history(study: &Study, fig: &Figure, rows: &[Row]) -> Vec<Curve> {
     let mut out = Vec::new();
@@ -130,7 +130,7 @@ where
     let xs = span(all().map(|p| p.0));
     let ys = span(all().map(|p| p.1));
     let caption = if all().next().is_none() {
-        let what = if fig.x == PERIOD_X { "" } else { " steady" };
+        let what = if fig.by_period { "" } else { " steady" };
         format!("{} (no finished{what} case yet)", fig.title)
     } else {
         fig.title.clone()
@@ -146,7 +146,7 @@ where
             .clone()
             .unwrap_or_else(|| match study.axes.iter().find(|a| a.name == fig.x) {
                 Some(a) => a.label.clone(),
-                None if fig.x == PERIOD_X => "period (t/T at its end)".into(),
+                None if fig.by_period => "period (t/T at its end)".into(),
                 None => quantity_label(&fig.x),
             });
     let y_desc = fig.y_label.clone().unwrap_or_else(|| {

@@ -138,8 +138,10 @@ pub struct Figure {
     pub name: String,
     /// Caption.
     pub title: String,
-    /// Axis name or quantity.
+    /// Axis name, quantity or [`PERIOD_X`].
     pub x: String,
+    /// `x` is [`PERIOD_X`] (and no axis has that name): one curve per case, period by period.
+    pub by_period: bool,
     /// Quantities.
     pub y: Vec<String>,
     /// Axis whose values are the curves.
@@ -526,14 +528,14 @@ impl Study {
             }
             let is_axis = |n: &str| axes.iter().any(|a| a.name == n);
             let is_quantity = |n: &str| QUANTITIES.contains(&n);
-            let history = f.x == PERIOD_X && !is_axis(&f.x);
-            if !history && !is_axis(&f.x) && !is_quantity(&f.x) {
+            let by_period = f.x == PERIOD_X && !is_axis(&f.x);
+            if !by_period && !is_axis(&f.x) && !is_quantity(&f.x) {
                 return Err(err(
                     &at("x"),
                     format!("{:?} is neither an axis, a quantity nor {PERIOD_X:?}", f.x),
                 ));
             }
-            if history && f.series.is_some() {
+            if by_period && f.series.is_some() {
                 return Err(err(
                     &at("series"),
                     format!(
@@ -571,6 +573,7 @@ impl Study {
                 title: f.title.unwrap_or_else(|| f.name.clone()),
                 name: f.name,
                 x: f.x,
+                by_period,
                 y,
                 series: f.series,
                 filter: names_of(&f.filter, &at("where"))?,
