@@ -4,16 +4,18 @@
 //! Cases, each in f32, f64 and the two 16-bit storage formats (`f16s`, `f16c`):
 //! - `periodic_box`: the bulk kernel alone on a 128³ periodic box;
 //! - `field_sweep`: the field sweep alone ([`Level::field_stats`]: momentum, largest speed,
-//!   NaN/Mach scan) over the same box, which the coupled run does every `run.output_interval`
-//!   steps. It reads each population once, so its bytes per node are 19 × the population's and
-//!   its "MLUPS" count nodes swept;
+//!   NaN/Mach scan) over the same box, which the coupled run does every
+//!   `run.diagnostics_interval` steps (rounded up to whole `run.output_interval`s). It reads
+//!   each population once, so its bytes per node are 19 × the population's and its "MLUPS"
+//!   count nodes swept;
 //! - `plate_fine_box`: one periodic level (the seed's 200 × 100 × 150 fine box) with a
 //!   plunging plate, through `SurfaceSolver::step`;
 //! - `two_level_default` and `two_level_seed`: what `coordinator run` steps — the README's
 //!   default case and the seed's Ch. 3 free-swimming grids (coarse box, fine box, plunging
 //!   plate) through [`FluidSolver::step`], with the fluid slave's per-step far-field plane
-//!   and its field sweep every `run.output_interval` steps. Their MLUPS count fine updates
-//!   plus coarse updates per fine step, and `ratio_to_periodic_box` divides it by the
+//!   and its field sweep as often as the slave's
+//!   ([`shared::spec::RunSpec::diagnostics_every`]). Their MLUPS count fine updates plus
+//!   coarse updates per fine step, and `ratio_to_periodic_box` divides it by the
 //!   periodic box's MLUPS of the same run and precision.
 //!
 //! Every case also reports `speedup_over_f32`: its MLUPS over the same case's f32 MLUPS of the
@@ -229,7 +231,8 @@ impl<T: Stored> Timed for PlateBox<T> {
 struct TwoLevelPlate {
     solver: FluidSolver,
     plunge: Plunge,
-    output_interval: u64,
+    /// Steps between the slave's field sweeps.
+    diagnostics_every: u64,
     /// Seconds in the slave's sweeps (far-field velocity, field moments) while the clock runs.
     sweeps: Option<f64>,
 }
@@ -245,7 +248,7 @@ impl Timed for TwoLevelPlate {
                 .expect("bench run stays stable");
             let sweep = Instant::now();
             std::hint::black_box(self.solver.far_field_velocity().expect("CPU level"));
-            if self.solver.steps().is_multiple_of(self.output_interval) {
+            if self.solver.steps().is_multiple_of(self.diagnostics_every) {
                 std::hint::black_box(self.solver.field_moments().expect("CPU level"));
             }
             if let Some(s) = &mut self.sweeps {
@@ -428,7 +431,7 @@ fn two_level_case<T: Stored>(name: &str, overrides: &[&str], steps: u64) -> Case
         timed: Box::new(TwoLevelPlate {
             solver,
             plunge,
-            output_interval: spec.run.output_interval,
+            diagnostics_every: spec.run.diagnostics_every(),
             sweeps: None,
         }),
         seconds: Vec::new(),

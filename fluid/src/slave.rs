@@ -13,9 +13,12 @@
 //! frame-independent.
 //!
 //! Diagnostics that need a pass over the whole field (momentum, Mach; one parallel row sweep,
-//! [`crate::moments`]) are refreshed on the steps that complete a `run.output_interval` (and on
-//! the first step, and at a change of frame), and held in between; the far-field velocity, a
-//! plane average, is measured every step.
+//! [`crate::moments`]) are refreshed every [`RunSpec::diagnostics_every`] steps (and on the
+//! first step, and at a change of frame), and held in between: the sweep costs about a
+//! stream-collide step, which every output row would have spent on it; the far-field
+//! velocity, a plane average, is measured every step.
+//!
+//! [`RunSpec::diagnostics_every`]: shared::spec::RunSpec::diagnostics_every
 
 use crate::api::FluidSolver;
 use crate::error::FluidError;
@@ -234,7 +237,7 @@ impl Slave for FluidSlave {
             o.copy_from_slice(f);
         }
         let done = input.step + 1;
-        let field = done.is_multiple_of(self.spec.run.output_interval) || input.step == 0;
+        let field = done.is_multiple_of(self.spec.run.diagnostics_every()) || input.step == 0;
         let (m, far) = diagnostics(solver, field).map_err(|e| SlaveError::Numerical {
             step: input.step,
             message: e.to_string(),

@@ -219,6 +219,7 @@ fn coupled_momentum_balance_float64() {
         &[
             "run.periods=2.5",
             "run.output_interval=1",
+            "run.diagnostics_interval=1",
             "coordinator.follow_swimmer=false",
         ],
     );
