@@ -14,9 +14,9 @@
 //!
 //! Diagnostics that need a pass over the whole field (momentum, Mach; one parallel row sweep,
 //! [`crate::moments`]) are refreshed every [`RunSpec::diagnostics_every`] steps (and on the
-//! first step, and at a change of frame), and held in between: the sweep costs about a
-//! stream-collide step, which every output row would have spent on it; the far-field
-//! velocity, a plane average, is measured every step.
+//! first step, and at a change of frame), and held in between: a sweep costs about as much as
+//! a stream-collide step, too much for every output row; the far-field velocity, a plane
+//! average, is measured every step.
 //!
 //! [`RunSpec::diagnostics_every`]: shared::spec::RunSpec::diagnostics_every
 

@@ -56,9 +56,9 @@ impl RunSpec {
     }
 
     /// Fluid steps between whole-field diagnostic sweeps: `diagnostics_interval` rounded up to
-    /// a multiple of `output_interval`, so that every sweep falls on a sampled step. The sweep
-    /// reads every population once, about as long as a stream-collide step (docs/method.md,
-    /// "The field sweep"), so it is not done every sample.
+    /// a multiple of `output_interval`, so that every sweep falls on a sampled step. A sweep
+    /// reads every population once and costs about as much as a stream-collide step
+    /// (docs/method.md, "The field diagnostics every 50 steps"), so it is not done every sample.
     pub fn diagnostics_every(&self) -> u64 {
         let o = self.output_interval.max(1);
         self.diagnostics_interval.max(1).div_ceil(o) * o
