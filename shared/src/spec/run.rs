@@ -37,21 +37,13 @@ impl RunSpec {
     /// Checks each key on its own.
     pub fn validate(&self) -> Result<(), SpecError> {
         check::positive("run.periods", self.periods)?;
-        if self.substeps == 0 {
-            return Err(SpecError::invalid("run.substeps", "must be >= 1, got 0"));
-        }
-        if self.output_interval == 0 {
-            return Err(SpecError::invalid(
-                "run.output_interval",
-                "must be >= 1, got 0",
-            ));
-        }
-        if self.diagnostics_interval == 0 {
-            return Err(SpecError::invalid(
-                "run.diagnostics_interval",
-                "must be >= 1, got 0",
-            ));
-        }
+        check::at_least("run.substeps", f64::from(self.substeps), 1.0)?;
+        check::at_least("run.output_interval", self.output_interval as f64, 1.0)?;
+        check::at_least(
+            "run.diagnostics_interval",
+            self.diagnostics_interval as f64,
+            1.0,
+        )?;
         Ok(())
     }
 
