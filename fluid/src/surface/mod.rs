@@ -197,11 +197,14 @@ fn triangle_crossings(
 ) {
     let mut lo = [0i64; 3];
     let mut hi = [0i64; 3];
+    // A link spans at most one node along each axis, so only nodes within 1 of the triangle's
+    // box can start one that cuts it; the margin covers Möller–Trumbore's edge tolerance
+    // (`EDGE_TOL` of an edge, ≪ 1e-6 for any plate on the lattice).
     for k in 0..3 {
         let mn = a[k].min(b[k]).min(c[k]);
         let mx = a[k].max(b[k]).max(c[k]);
-        lo[k] = mn.floor() as i64 - 1;
-        hi[k] = mx.ceil() as i64 + 1;
+        lo[k] = (mn - 1.0 - 1e-6).ceil() as i64;
+        hi[k] = (mx + 1.0 + 1e-6).floor() as i64;
     }
     let va = Vector3::from(a);
     let n = (Vector3::from(b) - va).cross(&(Vector3::from(c) - va));
